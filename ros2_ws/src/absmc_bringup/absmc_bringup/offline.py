@@ -1,0 +1,170 @@
+"""The offline runner: the graph's cores composed in one process, without ROS.
+
+Step order per sample k (``shared/spec/graph.md``):
+
+1. the plant gives x_k at t_k = k*Ts;
+2. the observer updates from x_k and u_{k-1} (the command applied over the last sample);
+3. the trajectory gives the reference for t_k;
+4. the controller computes u_k from x_k, the reference and D_hat_k;
+5. the plant applies u_k over [t_k, t_k+1].
+
+Usage::
+
+    ros2 run absmc_bringup offline --scenario paper_sim [--controller pid_rc] --out DIR
+"""
+
+import argparse
+import json
+from pathlib import Path
+import sys
+
+import numpy as np
+
+from absmc_analysis.metrics import compute_metrics, METRIC_UNITS, Trace
+from absmc_common import graph
+from absmc_common.errors import AbsmcError
+from absmc_common.motor_model import MotorJointModel
+from absmc_common.parameters import per_joint
+from absmc_common.timing import ns_to_s
+from absmc_controller.controllers import build_controller, CONTROLLER_TYPES
+from absmc_bringup.errors import BringupError
+from absmc_bringup.scenario import Scenario
+import arm_sim.config
+from ndo_observer.observer import NonlinearDisturbanceObserver
+from trajectory_gen.trajectories import build_trajectory
+
+
+def build_observer(values, joint_count):
+    """The NDO of validated ndo_observer parameters."""
+    model = MotorJointModel.from_parameters(values, 'model', joint_count)
+    return NonlinearDisturbanceObserver(
+        model, per_joint(values['gain_d2'], 'gain_d2', joint_count),
+        per_joint(values['gain_d3'], 'gain_d3', joint_count), values['sample_period'])
+
+
+def run(scenario, controller_type=None):
+    """Run a scenario to its duration and return its Trace.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario.
+    controller_type : str, optional
+        Overrides the scenario's controller.
+
+    Raises
+    ------
+    BringupError
+        When the controller produces a non-finite command (it is never applied).
+    """
+    names = scenario.joint_names
+    n = len(names)
+    nodes = scenario.nodes
+    plant = arm_sim.config.build_plant(nodes[graph.NODE_ARM_SIM], names, scenario.period_ns)
+    observer = build_observer(nodes[graph.NODE_OBSERVER], n)
+    trajectory = build_trajectory(nodes[graph.NODE_TRAJECTORY], n)
+    controller = build_controller(nodes[graph.NODE_CONTROLLER], n, scenario.sample_period,
+                                  controller_type)
+    steps = int(round(scenario.duration / scenario.sample_period))
+    if steps < 2:
+        raise BringupError(f'duration {scenario.duration!r} s is shorter than two samples')
+
+    time = np.empty(steps)
+    state = np.empty((steps, 3, n))
+    reference = np.empty((steps, 4, n))
+    command = np.empty((steps, n))
+    truth = np.empty((steps, 2, n))
+    estimate = np.empty((steps, 2, n))
+    labels = list(controller.DIAGNOSTIC_LABELS)
+    diagnostics = np.empty((steps, len(labels), n))
+
+    q, dq, i = plant.state
+    observer.reset(q, dq, i)
+    applied = np.zeros(n)
+    for k in range(steps):
+        q, dq, i = plant.state
+        t = ns_to_s(plant.time_ns)
+        d_hat = observer.estimate(dq, i) if k == 0 else observer.update(q, dq, i, applied)
+        ref = trajectory.sample(t)
+        u = controller.step(q, dq, i, ref, d_hat)
+        if not np.all(np.isfinite(u)):
+            raise BringupError(f'controller produced a non-finite command {u!r} at t = {t} s')
+        time[k] = t
+        state[k] = plant.state
+        reference[k] = ref
+        command[k] = u
+        truth[k] = plant.true_disturbance()
+        estimate[k] = d_hat
+        diagnostics[k] = controller.diagnostics
+        plant.step(u)
+        applied = u
+    return Trace(time=time, joint_names=list(names), position=state[:, 0],
+                 velocity=state[:, 1], current=state[:, 2], reference=reference,
+                 command=command, true_disturbance=truth,
+                 estimated_disturbance=estimate if controller.uses_observer else None,
+                 diagnostics=diagnostics, diagnostic_labels=labels, scenario=scenario.name,
+                 controller=controller_type or scenario.controller_type)
+
+
+def metrics_document(trace, scenario, source):
+    """The metrics.json document of a run (schema in the README)."""
+    document = compute_metrics(trace, scenario.experiment['evaluation_start'])
+    return {
+        'scenario': scenario.name,
+        'controller': trace.controller,
+        'source': source,
+        'sample_period': scenario.sample_period,
+        'window': document['window'],
+        'units': METRIC_UNITS,
+        'per_joint': document['per_joint'],
+    }
+
+
+def write_results(trace, scenario, out_dir, source='offline'):
+    """Write ``metrics.json`` and ``trace.npz`` into out_dir; return the metrics document."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    document = metrics_document(trace, scenario, source)
+    trace.save(out / 'trace.npz')
+    with open(out / 'metrics.json', 'w', encoding='utf-8') as stream:
+        json.dump(document, stream, indent=2)
+        stream.write('\n')
+    return document
+
+
+def format_summary(document):
+    """One line per joint: the headline figures."""
+    lines = []
+    for name, m in document['per_joint'].items():
+        ndo = m['ndo_rel_rms_d3']
+        ndo_text = 'n/a' if ndo is None else f'{100 * ndo:.2f} %'
+        lines.append(
+            f'{document["scenario"]} {document["controller"]} {name}: '
+            f'max|e| {m["max_error"]:.3e} rad, RMS e {m["rms_error"]:.3e} rad, '
+            f'TV(u)/s {m["tv_u_per_s"]:.3g} V/s, max|u| {m["max_abs_u"]:.3g} V, '
+            f'NDO D3 rel. RMS error {ndo_text}')
+    return '\n'.join(lines)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(
+        prog='offline', description='Run a scenario with the cores in one process, no ROS.')
+    parser.add_argument('--scenario', required=True, help='built-in scenario name or a path')
+    parser.add_argument('--controller', choices=CONTROLLER_TYPES,
+                        help="override the scenario's controller")
+    parser.add_argument('--out', required=True, help='directory for metrics.json, trace.npz')
+    args = parser.parse_args(argv)
+    try:
+        scenario = Scenario.load(args.scenario)
+        trace = run(scenario, args.controller)
+        document = write_results(trace, scenario, args.out)
+    except AbsmcError as error:
+        print(f'offline: error: {error}', file=sys.stderr)
+        return 2
+    print(format_summary(document))
+    print(f'offline: wrote {Path(args.out) / "metrics.json"} and {Path(args.out) / "trace.npz"}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

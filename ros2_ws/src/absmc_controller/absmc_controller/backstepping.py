@@ -1,0 +1,182 @@
+"""Adaptive back-stepping sliding mode control of DC-motor joints (ROS-free).
+
+Implements section 3 of the corrected control law (``shared/spec/control_law.md``)::
+
+    s1 = x1 - yd,            alpha1 = -k1*s1 + yd1,       s2 = x2 - alpha1
+    alpha1_dot = -k1*(x2 - yd1) + yd2
+    alpha2 = (1/a)*(-k2*s2 - s1 + b*x2 - c*sin(x1) + alpha1_dot - D2_hat - mu2*sw(s2; xi2))
+    s3 = x3 - alpha2
+    u = (1/g)*(-k3*s3 - a*s2 - f(x) + alpha2_dot - D3_hat - Delta3*sw(s3; xi3))
+
+with sw = sat (smooth, s/sqrt(s² + xi²)) or sgn (the classical baseline), alpha2_dot
+computed analytically with x2' replaced by its estimate, and an optional adaptive Delta3
+(sigma-modification with a dead zone and projection).
+"""
+
+import numpy as np
+
+from absmc_controller.errors import ControllerError
+
+
+def smooth_sign(s, xi):
+    """sat(s; xi) = s/sqrt(s² + xi²), elementwise."""
+    return s / np.sqrt(s * s + xi * xi)
+
+
+def smooth_sign_slope(s, xi):
+    """d sat(s; xi)/ds = xi²/(s² + xi²)^(3/2), elementwise."""
+    r2 = s * s + xi * xi
+    return xi * xi / (r2 * np.sqrt(r2))
+
+
+class AdaptiveGain:
+    """Switching gain adapted by sigma-modification with a dead zone and projection.
+
+    ``gain' = gamma*max(|s| - eps, 0) - sigma*gain``, clipped to ``[low, high]``, advanced by
+    forward Euler over the sample (the law is slow next to Ts).
+
+    Parameters
+    ----------
+    initial, gamma, sigma, eps, low, high : array_like, shape (n,)
+        Initial gain, adaptation rate, leakage (1/s), dead zone (unit of s), bounds.
+    sample_period : float
+        Ts in s.
+    """
+
+    def __init__(self, initial, gamma, sigma, eps, low, high, sample_period):
+        self.initial = np.asarray(initial, float)
+        self.gamma = np.asarray(gamma, float)
+        self.sigma = np.asarray(sigma, float)
+        self.eps = np.asarray(eps, float)
+        self.low = np.asarray(low, float)
+        self.high = np.asarray(high, float)
+        if np.any(self.low > self.high):
+            raise ControllerError(
+                f'adaptive gain bounds: low {self.low!r} exceeds high {self.high!r}')
+        self.sample_period = sample_period
+        self.value = np.clip(self.initial, self.low, self.high)
+
+    def reset(self):
+        """Return to the initial gain."""
+        self.value = np.clip(self.initial, self.low, self.high)
+
+    def update(self, s):
+        """Advance one sample with the sliding variable s, shape (n,); return the new gain."""
+        rate = self.gamma * np.maximum(np.abs(s) - self.eps, 0.0) - self.sigma * self.value
+        self.value = np.clip(self.value + self.sample_period * rate, self.low, self.high)
+        return self.value
+
+
+class BacksteppingSlidingMode:
+    """Back-stepping sliding mode controller for n decoupled DC-motor joints.
+
+    Parameters
+    ----------
+    model : absmc_common.motor_model.MotorJointModel
+        Nominal model.
+    k1, k2, k3 : array_like, shape (n,)
+        Back-stepping gains in 1/s.
+    mu2 : array_like, shape (n,)
+        Switching gain of step 2 in rad/s².
+    xi2 : array_like, shape (n,)
+        Boundary width of sat(s2) in rad/s.
+    delta3 : array_like, shape (n,)
+        Switching gain of step 3 in A/s (the initial value when adaptive).
+    xi3 : array_like, shape (n,)
+        Boundary width of sat(s3) in A.
+    switching : {'sat', 'sign'}
+        Smooth switching (ABSMC) or sgn (classical SMC).
+    use_observer : bool
+        Whether the disturbance estimate is used (False: D_hat = 0).
+    adaptive_delta3 : AdaptiveGain, optional
+        Adapts Delta3 from s3 when given.
+    """
+
+    def __init__(self, model, k1, k2, k3, mu2, xi2, delta3, xi3, switching='sat',
+                 use_observer=True, adaptive_delta3=None):
+        n = model.joint_count
+        self.model = model
+        arrays = {}
+        for name, value in (('k1', k1), ('k2', k2), ('k3', k3), ('mu2', mu2), ('xi2', xi2),
+                            ('delta3', delta3), ('xi3', xi3)):
+            array = np.broadcast_to(np.asarray(value, float), (n,)).copy()
+            if np.any(array < 0.0) or not np.all(np.isfinite(array)):
+                raise ControllerError(f'{name} must be finite and >= 0, got {array!r}')
+            arrays[name] = array
+        if switching not in ('sat', 'sign'):
+            raise ControllerError(f'switching: expected sat or sign, got {switching!r}')
+        if switching == 'sat' and (np.any(arrays['xi2'] <= 0.0) or np.any(arrays['xi3'] <= 0)):
+            raise ControllerError('xi2 and xi3 must be > 0 with smooth switching')
+        self.k1, self.k2, self.k3 = arrays['k1'], arrays['k2'], arrays['k3']
+        self.mu2, self.xi2 = arrays['mu2'], arrays['xi2']
+        self.delta3, self.xi3 = arrays['delta3'], arrays['xi3']
+        self.switching = switching
+        self.uses_observer = use_observer
+        self.adaptive_delta3 = adaptive_delta3
+        self.diagnostics = np.zeros((4, n))
+
+    DIAGNOSTIC_LABELS = ('s1', 's2', 's3', 'delta3')
+
+    def reset(self):
+        """Forget adaptation and diagnostics."""
+        if self.adaptive_delta3 is not None:
+            self.adaptive_delta3.reset()
+        self.diagnostics[:] = 0.0
+
+    def _switch(self, s, xi):
+        if self.switching == 'sign':
+            return np.sign(s), np.zeros_like(s)
+        return smooth_sign(s, xi), smooth_sign_slope(s, xi)
+
+    def step(self, q, dq, i, reference, estimate):
+        """Compute the motor voltages for one sample.
+
+        Parameters
+        ----------
+        q, dq, i : ndarray, shape (n,)
+            Positions (rad), velocities (rad/s), currents (A) at sample k.
+        reference : ndarray, shape (4, n)
+            yd (rad), yd' (rad/s), yd'' (rad/s²), yd''' (rad/s³) at sample k.
+        estimate : ndarray, shape (2, n) or None
+            D2_hat (rad/s²), D3_hat (A/s) at sample k; ignored without observer.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            Motor voltages u_k in V.
+        """
+        m = self.model
+        yd, yd1, yd2, yd3 = reference
+        if self.uses_observer and estimate is not None:
+            d2_hat, d3_hat = estimate
+        else:
+            d2_hat = d3_hat = 0.0
+        sin_q = np.sin(q)
+
+        s1 = q - yd
+        alpha1 = -self.k1 * s1 + yd1
+        s2 = dq - alpha1
+        alpha1_dot = -self.k1 * (dq - yd1) + yd2
+        sw2, sw2_slope = self._switch(s2, self.xi2)
+        alpha2 = (-self.k2 * s2 - s1 + m.b * dq - m.c * sin_q + alpha1_dot - d2_hat
+                  - self.mu2 * sw2) / m.a
+        s3 = i - alpha2
+
+        # x2' estimated from the model and D2_hat (D2_hat' taken as 0).
+        dq_dot = m.a * i - m.b * dq + m.c * sin_q + d2_hat
+        s2_dot = dq_dot - alpha1_dot
+        alpha1_ddot = -self.k1 * (dq_dot - yd2) + yd3
+        alpha2_dot = (-self.k2 * s2_dot - (dq - yd1) + m.b * dq_dot - m.c * np.cos(q) * dq
+                      + alpha1_ddot - self.mu2 * sw2_slope * s2_dot) / m.a
+
+        if self.adaptive_delta3 is not None:
+            delta3 = self.adaptive_delta3.update(s3)
+        else:
+            delta3 = self.delta3
+        sw3, _ = self._switch(s3, self.xi3)
+        u = (-self.k3 * s3 - m.a * s2 - m.f(dq, i) + alpha2_dot - d3_hat - delta3 * sw3) / m.g
+        self.diagnostics[0] = s1
+        self.diagnostics[1] = s2
+        self.diagnostics[2] = s3
+        self.diagnostics[3] = delta3
+        return u

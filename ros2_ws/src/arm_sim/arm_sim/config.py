@@ -1,0 +1,58 @@
+"""arm_sim's parameters and the plant factory (ROS-free)."""
+
+import numpy as np
+
+from absmc_common.motor_model import MotorJointModel, motor_parameters
+from absmc_common.parameters import Param, per_joint
+from arm_sim.disturbances import DisturbanceSet
+from arm_sim.errors import ArmSimError
+from arm_sim.plant import AnalyticJointPlant
+
+PLANT_TYPES = ('analytic',)
+MODES = ('lockstep', 'realtime')
+
+PARAMETERS = (
+    [
+        Param('plant_type', 'analytic', 'plant model', choices=PLANT_TYPES),
+        Param('duration', 20.0, 'simulated time of the run; 0 runs until stopped', 's',
+              low=0.0),
+        Param('substeps', 4, 'RK4 integration steps per sample', '', low=1, high=1000),
+        Param('initial_position', [0.0], 'joint positions at t = 0, per joint', 'rad'),
+        Param('initial_velocity', [0.0], 'joint velocities at t = 0, per joint', 'rad/s'),
+        Param('initial_current', [0.0], 'motor currents at t = 0, per joint', 'A'),
+        Param('disturbances', [], "injected terms, '<joint> <channel> <term> key=value ...' "
+              '(see arm_sim.disturbances)', kind='string_array'),
+        Param('mode', 'lockstep', 'lockstep waits for each command; realtime steps on a '
+              'wall-clock timer', choices=MODES),
+        Param('command_timeout', 0.05, 'realtime watchdog: after this long without a valid '
+              'command the plant applies zero voltage', 's', low=0.0),
+        Param('startup_timeout', 30.0, 'how long to wait for the graph to connect', 's',
+              low=0.0),
+    ]
+    + motor_parameters('motor')
+)
+
+
+def initial_state(values, joint_count):
+    """Initial (3, n) state: rows q (rad), dq (rad/s), i (A)."""
+    return np.vstack([per_joint(values[key], key, joint_count)
+                      for key in ('initial_position', 'initial_velocity', 'initial_current')])
+
+
+def build_plant(values, joint_names, period_ns):
+    """Build the plant described by validated arm_sim parameters.
+
+    Raises
+    ------
+    ArmSimError
+        For an unknown plant, a bad disturbance term or inconsistent arrays.
+    """
+    n = len(joint_names)
+    if values['plant_type'] != 'analytic':
+        raise ArmSimError(f'unknown plant_type {values["plant_type"]!r}; expected one of: '
+                          + ', '.join(PLANT_TYPES))
+    model = MotorJointModel.from_parameters(values, 'motor', n)
+    disturbances = DisturbanceSet(joint_names, values['disturbances'])
+    return AnalyticJointPlant(model, disturbances, initial_state(values, n), period_ns,
+                              substeps=values['substeps'],
+                              inertia=per_joint(values['motor.Mt'], 'motor.Mt', n))

@@ -1,0 +1,100 @@
+"""Nonlinear disturbance observer on channels 2 and 3 of every joint (ROS-free).
+
+For a channel x' = phi(x, u) + D with p(x) = l*x (spec section 2)::
+
+    D_hat = z + l*x,    z' = -l*z - l*(l*x + phi(x, u))
+
+discretized exactly with x and u held over the sample::
+
+    z <- exp(-l*Ts)*z - (1 - exp(-l*Ts))*(l*x + phi(x, u))
+
+The held values are those at the start of the sample: x_{k-1} and u_{k-1}, the command
+actually applied over [t_{k-1}, t_k]. Channel 2 observes x2 = dq with
+phi2 = a*i - b*dq + c*sin(q); channel 3 observes x3 = i with phi3 = f(x) + g*u.
+"""
+
+import numpy as np
+
+from absmc_common.motor_model import motor_parameters
+from absmc_common.parameters import Param
+from ndo_observer.errors import NdoError
+
+PARAMETERS = [
+    Param('gain_d2', [200.0], 'observer gain l2 of channel 2 (x2 = joint velocity), per joint',
+          '1/s', low=0.0),
+    Param('gain_d3', [500.0], 'observer gain l3 of channel 3 (x3 = motor current), per joint',
+          '1/s', low=0.0),
+] + motor_parameters('model')
+
+
+class NonlinearDisturbanceObserver:
+    """NDO for channels 2 (rad/s²) and 3 (A/s) of n joints.
+
+    Parameters
+    ----------
+    model : absmc_common.motor_model.MotorJointModel
+        Nominal model of n joints.
+    gain_d2, gain_d3 : array_like, shape (n,)
+        Observer gains l2, l3 in 1/s; 0 switches a channel's estimate off (it stays 0).
+    sample_period : float
+        Ts in s.
+    """
+
+    def __init__(self, model, gain_d2, gain_d3, sample_period):
+        n = model.joint_count
+        self.model = model
+        self.gains = np.vstack((np.broadcast_to(np.asarray(gain_d2, float), (n,)),
+                                np.broadcast_to(np.asarray(gain_d3, float), (n,))))
+        if np.any(self.gains < 0.0) or not np.all(np.isfinite(self.gains)):
+            raise NdoError(f'observer gains must be finite and >= 0 1/s, got {self.gains!r}')
+        if not sample_period > 0.0:
+            raise NdoError(f'sample_period must be > 0 s, got {sample_period!r}')
+        self.decay = np.exp(-self.gains * sample_period)
+        self.z = None
+        self._previous = None
+
+    @property
+    def joint_count(self):
+        """Number of joints n."""
+        return self.model.joint_count
+
+    def reset(self, q, dq, i):
+        """Start at sample 0 so that D_hat(0) = 0: z = -l*x(0)."""
+        self.z = -self.gains * np.vstack((dq, i))
+        self._previous = (np.array(q, float), np.array(dq, float), np.array(i, float))
+
+    def estimate(self, dq, i):
+        """Current estimate (2, n): row 0 D2_hat in rad/s², row 1 D3_hat in A/s."""
+        return self.z + self.gains * np.vstack((dq, i))
+
+    def update(self, q, dq, i, applied_command):
+        """Advance to sample k from x_k and the command applied over the last sample.
+
+        Parameters
+        ----------
+        q, dq, i : array_like, shape (n,)
+            x_k: positions (rad), velocities (rad/s), currents (A).
+        applied_command : array_like, shape (n,)
+            u_{k-1} in V.
+
+        Returns
+        -------
+        ndarray, shape (2, n)
+            D_hat_k: row 0 in rad/s², row 1 in A/s.
+        """
+        q = np.asarray(q, float)
+        dq = np.asarray(dq, float)
+        i = np.asarray(i, float)
+        u = np.asarray(applied_command, float)
+        n = self.joint_count
+        for name, value in (('q', q), ('dq', dq), ('i', i), ('applied_command', u)):
+            if value.shape != (n,) or not np.all(np.isfinite(value)):
+                raise NdoError(f'{name}: expected {n} finite values, got {value!r}')
+        if self.z is None:
+            raise NdoError('update() before reset(): the observer has no initial state')
+        q0, dq0, i0 = self._previous
+        held_x = np.vstack((dq0, i0))
+        held_phi = np.vstack((self.model.phi2(q0, dq0, i0), self.model.phi3(dq0, i0, u)))
+        self.z = self.decay * self.z - (1.0 - self.decay) * (self.gains * held_x + held_phi)
+        self._previous = (q, dq, i)
+        return self.estimate(dq, i)
