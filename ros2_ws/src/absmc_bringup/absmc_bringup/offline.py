@@ -23,23 +23,13 @@ import numpy as np
 from absmc_analysis.metrics import compute_metrics, METRIC_UNITS, Trace
 from absmc_common import graph
 from absmc_common.errors import AbsmcError
-from absmc_common.motor_model import MotorJointModel
-from absmc_common.parameters import per_joint
 from absmc_common.timing import ns_to_s
 from absmc_controller.controllers import build_controller, CONTROLLER_TYPES
 from absmc_bringup.errors import BringupError
 from absmc_bringup.scenario import Scenario
 import arm_sim.config
-from ndo_observer.observer import NonlinearDisturbanceObserver
+from ndo_observer.observer import build_observer
 from trajectory_gen.trajectories import build_trajectory
-
-
-def build_observer(values, joint_count):
-    """The NDO of validated ndo_observer parameters."""
-    model = MotorJointModel.from_parameters(values, 'model', joint_count)
-    return NonlinearDisturbanceObserver(
-        model, per_joint(values['gain_d2'], 'gain_d2', joint_count),
-        per_joint(values['gain_d3'], 'gain_d3', joint_count), values['sample_period'])
 
 
 def run(scenario, controller_type=None):

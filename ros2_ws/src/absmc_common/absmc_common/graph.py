@@ -24,6 +24,9 @@ COMMON_PARAMETERS = [
     Param('joint_names', ['joint_1'], 'joint order of every per-joint array and message'),
     Param('sample_period', 0.001, 'control and simulation sample period Ts', 's', low=1e-6,
           high=1.0),
+    Param('mode', 'lockstep', 'lockstep: the plant waits for each command and every node '
+          'uses exactly the inputs of one sample; realtime: the plant steps on a wall-clock '
+          'timer and nodes use their newest inputs', choices=('lockstep', 'realtime')),
 ]
 
 # Node names: the sections of a scenario file.

@@ -9,7 +9,6 @@ from arm_sim.errors import ArmSimError
 from arm_sim.plant import AnalyticJointPlant
 
 PLANT_TYPES = ('analytic',)
-MODES = ('lockstep', 'realtime')
 
 PARAMETERS = (
     [
@@ -22,12 +21,14 @@ PARAMETERS = (
         Param('initial_current', [0.0], 'motor currents at t = 0, per joint', 'A'),
         Param('disturbances', [], "injected terms, '<joint> <channel> <term> key=value ...' "
               '(see arm_sim.disturbances)', kind='string_array'),
-        Param('mode', 'lockstep', 'lockstep waits for each command; realtime steps on a '
-              'wall-clock timer', choices=MODES),
         Param('command_timeout', 0.05, 'realtime watchdog: after this long without a valid '
               'command the plant applies zero voltage', 's', low=0.0),
         Param('startup_timeout', 30.0, 'how long to wait for the graph to connect', 's',
               low=0.0),
+        Param('wait_for_subscribers', 0, 'lockstep: number of /joint_states subscribers '
+              '(observer, controller, recorder) to wait for before sample 0', '', low=0),
+        Param('statistics_period', 1.0, 'realtime: period of the loop statistics', 's',
+              low=0.01),
     ]
     + motor_parameters('motor')
 )

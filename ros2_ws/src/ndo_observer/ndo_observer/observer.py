@@ -15,8 +15,8 @@ phi2 = a*i - b*dq + c*sin(q); channel 3 observes x3 = i with phi3 = f(x) + g*u.
 
 import numpy as np
 
-from absmc_common.motor_model import motor_parameters
-from absmc_common.parameters import Param
+from absmc_common.motor_model import MotorJointModel, motor_parameters
+from absmc_common.parameters import Param, per_joint
 from ndo_observer.errors import NdoError
 
 PARAMETERS = [
@@ -98,3 +98,11 @@ class NonlinearDisturbanceObserver:
         self.z = self.decay * self.z - (1.0 - self.decay) * (self.gains * held_x + held_phi)
         self._previous = (q, dq, i)
         return self.estimate(dq, i)
+
+
+def build_observer(values, joint_count):
+    """The NDO described by validated ndo_observer parameters (see PARAMETERS)."""
+    model = MotorJointModel.from_parameters(values, 'model', joint_count)
+    return NonlinearDisturbanceObserver(
+        model, per_joint(values['gain_d2'], 'gain_d2', joint_count),
+        per_joint(values['gain_d3'], 'gain_d3', joint_count), values['sample_period'])

@@ -1,0 +1,81 @@
+"""Declare a package's parameter specs on an rclpy node, with descriptors (ROS side).
+
+The values are first checked by :func:`absmc_common.parameters.validate`, the same check the
+offline runner makes, so an unknown, mistyped or out-of-range value is refused at start-up
+with one message naming it, before anything runs.
+"""
+
+import sys
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.parameter import Parameter
+
+from absmc_common.parameters import ParameterError, validate
+
+_TYPES = {
+    'bool': Parameter.Type.BOOL,
+    'integer': Parameter.Type.INTEGER,
+    'double': Parameter.Type.DOUBLE,
+    'string': Parameter.Type.STRING,
+    'double_array': Parameter.Type.DOUBLE_ARRAY,
+    'integer_array': Parameter.Type.INTEGER_ARRAY,
+    'string_array': Parameter.Type.STRING_ARRAY,
+}
+
+# Parameters that rclpy itself declares or interprets.
+_BUILTIN_PREFIXES = ('use_sim_time', 'start_type_description_service', 'qos_overrides.')
+
+
+def _descriptor(param):
+    descriptor = ParameterDescriptor(
+        name=param.name, type=_TYPES[param.kind].value, description=param.full_description,
+        read_only=True)
+    if param.kind == 'double' and (param.low is not None or param.high is not None):
+        descriptor.floating_point_range = [FloatingPointRange(
+            from_value=-sys.float_info.max if param.low is None else float(param.low),
+            to_value=sys.float_info.max if param.high is None else float(param.high))]
+    elif param.kind == 'integer' and (param.low is not None or param.high is not None):
+        descriptor.integer_range = [IntegerRange(
+            from_value=-2**63 if param.low is None else int(param.low),
+            to_value=2**63 - 1 if param.high is None else int(param.high))]
+    return descriptor
+
+
+def declare_parameters(node, specs):
+    """Declare specs on node and return their validated values.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        A node created without automatic declaration of overrides.
+    specs : sequence of absmc_common.parameters.Param
+        Everything the node accepts.
+
+    Returns
+    -------
+    dict
+        Dotted name -> validated value.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown parameter in the node's overrides, a wrong type or a value out of
+        range; the message names the node and the parameter.
+    """
+    where = f'{node.get_name()}: '
+    overrides = {name: parameter.value
+                 for name, parameter in node._parameter_overrides.items()
+                 if not name.startswith(_BUILTIN_PREFIXES)}
+    values = validate(specs, overrides, where)
+    for param in specs:
+        value = values[param.name]
+        if isinstance(value, list) and not value:
+            # An empty list has no type of its own; declare the type, keep the value.
+            node.declare_parameter(param.name, _TYPES[param.kind], _descriptor(param),
+                                   ignore_override=True)
+            continue
+        node.declare_parameter(param.name, value, _descriptor(param), ignore_override=True)
+    return values
+
+
+__all__ = ['declare_parameters', 'ParameterError']

@@ -1,0 +1,100 @@
+"""The controller node: u_k from x_k, the reference for t_k and D_hat_k.
+
+Subscribes /joint_states, /motor_states, /reference and (for controllers that use it)
+/disturbances/estimate; publishes the motor voltages on
+/motor_voltage_controller/commands and its internal signals on .../diagnostics.
+The controller is chosen by the ``controller_type`` parameter.
+
+Usage::
+
+    ros2 run absmc_controller controller_node --ros-args --params-file SCENARIO.yaml \\
+        -p controller_type:=pid_rc
+"""
+
+import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from absmc_common import graph
+from absmc_common.ros_messages import GRAPH_QOS, LabelledArray, read_array
+from absmc_common.ros_node import run_node
+from absmc_common.ros_parameters import declare_parameters
+from absmc_common.sync import SampleAligner
+from absmc_controller.controllers import build_controller, PARAMETERS
+
+
+class ControllerNode(Node):
+    """One controller for all joints, stepped once per sample."""
+
+    def __init__(self):
+        super().__init__('absmc_controller')
+        values = declare_parameters(self, graph.COMMON_PARAMETERS + PARAMETERS)
+        self.joint_names = values['joint_names']
+        n = self.joint_count = len(self.joint_names)
+        self.controller = build_controller(values, n, values['sample_period'])
+        self.invalid_commands = 0
+        self.rejected_inputs = 0
+        streams = ['joints', 'motors', 'reference']
+        if self.controller.uses_observer:
+            streams.append('estimate')
+        self._aligner = SampleAligner(
+            streams, policy='exact' if values['mode'] == 'lockstep' else 'latest')
+        self._command_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS,
+                                                  GRAPH_QOS)
+        self._diagnostics_pub = self.create_publisher(
+            Float64MultiArray, graph.TOPIC_CONTROLLER_DIAGNOSTICS, GRAPH_QOS)
+        self._command_msg = LabelledArray((('joint', n),))
+        labels = self.controller.DIAGNOSTIC_LABELS
+        self._diagnostics_msg = LabelledArray(((','.join(labels), len(labels)), ('joint', n)))
+        self._zero = np.zeros(n)
+        subscriptions = [(JointState, graph.TOPIC_JOINT_STATES, 'joints'),
+                         (Float64MultiArray, graph.TOPIC_MOTOR_STATES, 'motors'),
+                         (Float64MultiArray, graph.TOPIC_REFERENCE, 'reference')]
+        if self.controller.uses_observer:
+            subscriptions.append(
+                (Float64MultiArray, graph.TOPIC_ESTIMATED_DISTURBANCES, 'estimate'))
+        for message_type, topic, stream in subscriptions:
+            self.create_subscription(
+                message_type, topic, lambda m, s=stream: self._on_input(s, m), GRAPH_QOS)
+        self.get_logger().info(f'controller {values["controller_type"]} on {n} joints')
+
+    def _on_input(self, stream, message):
+        sample = self._aligner.push(stream, message)
+        if sample is not None:
+            self._step(sample)
+
+    def _step(self, sample):
+        n = self.joint_count
+        joints = sample['joints']
+        motors = read_array(sample['motors'], (2, n))
+        reference = read_array(sample['reference'], (4, n))
+        estimate = None
+        if 'estimate' in sample:
+            estimate = read_array(sample['estimate'], (2, n))
+        if (motors is None or reference is None or len(joints.position) != n
+                or len(joints.velocity) != n or ('estimate' in sample and estimate is None)):
+            # The plant waits for a command each sample: answer with the safe output.
+            self.rejected_inputs += 1
+            self.get_logger().error('input of the wrong size: publishing 0 V',
+                                    throttle_duration_sec=1.0)
+            self._command_pub.publish(self._command_msg.fill(self._zero))
+            return
+        q = np.frombuffer(joints.position, float)
+        dq = np.frombuffer(joints.velocity, float)
+        command = self.controller.step(q, dq, motors[0], reference, estimate)
+        if not np.all(np.isfinite(command)):
+            self.invalid_commands += 1
+            self.get_logger().error(f'non-finite command {command.tolist()}: publishing 0 V',
+                                    throttle_duration_sec=1.0)
+            command = self._zero
+        self._command_pub.publish(self._command_msg.fill(command))
+        self._diagnostics_pub.publish(self._diagnostics_msg.fill(self.controller.diagnostics))
+
+
+def main(args=None):
+    return run_node(ControllerNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

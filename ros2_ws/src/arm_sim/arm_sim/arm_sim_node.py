@@ -1,0 +1,231 @@
+"""The plant node: publishes sample k, applies u_k over one sample, repeats.
+
+Lockstep (default): sample k+1 is published only once a valid u_k has arrived, so the run
+is deterministic and equals the offline runner. Realtime: a 1 kHz wall-clock timer steps the
+plant with the latest valid command; a watchdog applies zero voltage when commands stop.
+
+Usage::
+
+    ros2 run arm_sim arm_sim_node --ros-args --params-file SCENARIO.yaml
+"""
+
+import time
+
+import numpy as np
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock as ClockMessage
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from absmc_common import graph
+from absmc_common.ros_messages import as_array, GRAPH_QOS, LabelledArray, read_array
+from absmc_common.ros_messages import set_stamp
+from absmc_common.ros_node import run_node
+from absmc_common.ros_parameters import declare_parameters
+from absmc_common.timing import period_to_ns
+from arm_sim.config import build_plant, PARAMETERS
+
+TOPIC_LOOP_STATISTICS = '/arm_sim/loop_statistics'
+LOOP_STATISTICS_LABELS = (
+    'samples', 'periods_missed', 'fresh_command_ratio', 'latency_p50_s', 'latency_p99_s',
+    'latency_max_s', 'command_age_max_s', 'watchdog_samples', 'rejected_commands')
+
+
+class ArmSimNode(Node):
+    """The simulated arm: joint states, motor states, true disturbances and /clock."""
+
+    def __init__(self):
+        super().__init__('arm_sim')
+        values = declare_parameters(self, graph.COMMON_PARAMETERS + PARAMETERS)
+        self.joint_names = values['joint_names']
+        self.joint_count = len(self.joint_names)
+        self.period_ns = period_to_ns(values['sample_period'])
+        self.plant = build_plant(values, self.joint_names, self.period_ns)
+        self.mode = values['mode']
+        duration = values['duration']
+        self.total_steps = int(round(duration * 1e9 / self.period_ns)) if duration else None
+        self.finished = Future()
+        self.applied = np.zeros(self.joint_count)
+        self.rejected_commands = 0
+        self._startup_deadline = time.monotonic() + values['startup_timeout']
+        self._wait_for_subscribers = values['wait_for_subscribers']
+
+        n = self.joint_count
+        self._clock_pub = self.create_publisher(ClockMessage, graph.TOPIC_CLOCK, GRAPH_QOS)
+        self._joint_pub = self.create_publisher(JointState, graph.TOPIC_JOINT_STATES,
+                                                GRAPH_QOS)
+        self._motor_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_MOTOR_STATES,
+                                                GRAPH_QOS)
+        self._truth_pub = self.create_publisher(
+            Float64MultiArray, graph.TOPIC_TRUE_DISTURBANCES, GRAPH_QOS)
+        self._clock_msg = ClockMessage()
+        self._joint_msg = JointState(name=list(self.joint_names))
+        self._motor_msg = LabelledArray((('quantity', 2), ('joint', n)))
+        self._truth_msg = LabelledArray((('channel', 2), ('joint', n)))
+        self._motor_values = np.zeros((2, n))
+        self.create_subscription(Float64MultiArray, graph.TOPIC_COMMANDS, self._on_command,
+                                 GRAPH_QOS)
+
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._started = False
+        self._start_timer = self.create_timer(0.01, self._try_start, clock=self._steady)
+        if self.mode == 'realtime':
+            self._latest = None
+            self._latest_ns = 0
+            self._command_timeout_ns = int(values['command_timeout'] * 1e9)
+            self._watchdog_active = False
+            self._published_ns = 0
+            self._fresh = False
+            self._latencies = []
+            self._fresh_count = 0
+            self._watchdog_samples = 0
+            self._periods_missed = 0
+            self._last_tick_ns = None
+            self._age_max_ns = 0
+            self._stats_pub = self.create_publisher(Float64MultiArray, TOPIC_LOOP_STATISTICS,
+                                                    10)
+            self._stats_msg = LabelledArray((('statistic', len(LOOP_STATISTICS_LABELS)),))
+            self._stats_period_steps = max(1, int(values['statistics_period'] * 1e9
+                                                  / self.period_ns))
+        self.get_logger().info(
+            f'{self.mode} plant of {n} joints, Ts = {self.period_ns * 1e-9} s, '
+            f'duration {duration} s')
+
+    # --- start-up ----------------------------------------------------------------------
+    def _try_start(self):
+        if self._started:
+            return
+        if self._joint_pub.get_subscription_count() < self._wait_for_subscribers:
+            if time.monotonic() > self._startup_deadline:
+                self.get_logger().error(
+                    f'only {self._joint_pub.get_subscription_count()} of '
+                    f'{self._wait_for_subscribers} /joint_states subscribers appeared in time')
+                self.finished.set_result(3)
+            return
+        self._started = True
+        self._start_timer.cancel()
+        self.get_logger().info('graph connected, starting at sample 0')
+        self._publish_sample()
+        if self.mode == 'realtime':
+            self._tick_timer = self.create_timer(self.period_ns * 1e-9, self._on_tick,
+                                                 clock=self._steady)
+
+    # --- the sample ----------------------------------------------------------------------
+    def _publish_sample(self):
+        plant = self.plant
+        t_ns = plant.time_ns
+        set_stamp(self._clock_msg.clock, t_ns)
+        self._clock_pub.publish(self._clock_msg)
+        q, dq, i = plant.state
+        joint = self._joint_msg
+        set_stamp(joint.header.stamp, t_ns)
+        joint.position = as_array(q)
+        joint.velocity = as_array(dq)
+        joint.effort = as_array(plant.model.torque_per_amp * i)
+        self._joint_pub.publish(joint)
+        self._motor_values[0] = i
+        self._motor_values[1] = self.applied
+        self._motor_pub.publish(self._motor_msg.fill(self._motor_values))
+        self._truth_pub.publish(self._truth_msg.fill(plant.true_disturbance()))
+
+    def _advance(self, command):
+        self.plant.step(command)
+        self.applied = command
+        if self.total_steps is not None and self.plant.step_index >= self.total_steps:
+            self.get_logger().info(
+                f'run complete: {self.plant.step_index} samples, '
+                f'{self.rejected_commands} commands rejected')
+            if not self.finished.done():
+                self.finished.set_result(0)
+            return False
+        self._publish_sample()
+        return True
+
+    def _validated(self, message):
+        command = read_array(message, (self.joint_count,))
+        if command is None:
+            reason = f'{len(message.data)} values, expected {self.joint_count}'
+        elif not np.all(np.isfinite(command)):
+            reason = f'non-finite value in {command.tolist()}'
+        else:
+            return command.copy()
+        self.rejected_commands += 1
+        self.get_logger().warning(f'command rejected ({reason}); not applied',
+                                  throttle_duration_sec=1.0)
+        return None
+
+    def _on_command(self, message):
+        command = self._validated(message)
+        if command is None or self.finished.done() or not self._started:
+            return
+        if self.mode == 'lockstep':
+            self._advance(command)
+            return
+        now = time.monotonic_ns()
+        self._latest = command
+        self._latest_ns = now
+        if not self._fresh:
+            self._fresh = True
+            self._latencies.append(now - self._published_ns)
+
+    # --- realtime ------------------------------------------------------------------------
+    def _on_tick(self):
+        if self.finished.done():
+            return
+        now = time.monotonic_ns()
+        if self._last_tick_ns is not None:
+            late = (now - self._last_tick_ns) / self.period_ns
+            if late >= 1.5:
+                self._periods_missed += int(round(late)) - 1
+        self._last_tick_ns = now
+        if self._latest is not None and now - self._latest_ns <= self._command_timeout_ns:
+            if self._watchdog_active:
+                self._watchdog_active = False
+                self.get_logger().info('commands are back; watchdog released')
+            command = self._latest
+            self._fresh_count += self._fresh
+            self._age_max_ns = max(self._age_max_ns, now - self._latest_ns)
+        else:
+            if not self._watchdog_active and self._latest is not None:
+                self.get_logger().warning(
+                    'no valid command for longer than command_timeout: applying 0 V')
+            self._watchdog_active = self._latest is not None
+            self._watchdog_samples += 1
+            command = np.zeros(self.joint_count)
+        self._fresh = False
+        running = self._advance(command)
+        self._published_ns = time.monotonic_ns()
+        if not running or self.plant.step_index % self._stats_period_steps == 0:
+            self._publish_statistics()
+
+    def loop_statistics(self):
+        """Realtime loop figures since the start, keyed by LOOP_STATISTICS_LABELS."""
+        samples = self.plant.step_index
+        latencies = np.array(self._latencies, dtype=float) * 1e-9
+        quantile = (lambda p: float(np.quantile(latencies, p))) if latencies.size else (
+            lambda p: float('nan'))
+        return {
+            'samples': float(samples),
+            'periods_missed': float(self._periods_missed),
+            'fresh_command_ratio': self._fresh_count / samples if samples else 0.0,
+            'latency_p50_s': quantile(0.5),
+            'latency_p99_s': quantile(0.99),
+            'latency_max_s': float(latencies.max()) if latencies.size else float('nan'),
+            'command_age_max_s': self._age_max_ns * 1e-9,
+            'watchdog_samples': float(self._watchdog_samples),
+            'rejected_commands': float(self.rejected_commands),
+        }
+
+    def _publish_statistics(self):
+        stats = self.loop_statistics()
+        self._stats_pub.publish(self._stats_msg.fill([stats[k] for k in LOOP_STATISTICS_LABELS]))
+
+
+def main(args=None):
+    return run_node(ArmSimNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,74 @@
+"""The observer node: D_hat_k from x_k and the command applied over the last sample.
+
+Subscribes /joint_states (q, dq at sample k) and /motor_states (current at sample k, the
+voltage applied over [t_k-1, t_k]); publishes /disturbances/estimate.
+
+Usage::
+
+    ros2 run ndo_observer ndo_node --ros-args --params-file SCENARIO.yaml
+"""
+
+import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from absmc_common import graph
+from absmc_common.ros_messages import GRAPH_QOS, LabelledArray, read_array, stamp_to_ns
+from absmc_common.ros_node import run_node
+from absmc_common.ros_parameters import declare_parameters
+from absmc_common.sync import SampleAligner
+from absmc_common.timing import period_to_ns
+from ndo_observer.observer import build_observer, PARAMETERS
+
+class NdoNode(Node):
+    """Nonlinear disturbance observer on channels 2 and 3 of every joint."""
+
+    def __init__(self):
+        super().__init__('ndo_observer')
+        values = declare_parameters(self, graph.COMMON_PARAMETERS + PARAMETERS)
+        self.joint_names = values['joint_names']
+        n = len(self.joint_names)
+        self.period_ns = period_to_ns(values['sample_period'])
+        self.observer = build_observer(values, n)
+        self.rejected = 0
+        self._aligner = SampleAligner(
+            ('joints', 'motors'), policy='exact' if values['mode'] == 'lockstep' else 'latest')
+        self._estimate_pub = self.create_publisher(
+            Float64MultiArray, graph.TOPIC_ESTIMATED_DISTURBANCES, GRAPH_QOS)
+        self._estimate_msg = LabelledArray((('channel', 2), ('joint', n)))
+        self.create_subscription(JointState, graph.TOPIC_JOINT_STATES,
+                                 lambda m: self._on_input('joints', m), GRAPH_QOS)
+        self.create_subscription(Float64MultiArray, graph.TOPIC_MOTOR_STATES,
+                                 lambda m: self._on_input('motors', m), GRAPH_QOS)
+
+    def _on_input(self, stream, message):
+        sample = self._aligner.push(stream, message)
+        if sample is not None:
+            self._step(sample['joints'], sample['motors'])
+
+    def _step(self, joints, motors):
+        n = len(self.joint_names)
+        motor = read_array(motors, (2, n))
+        if motor is None or len(joints.position) != n or len(joints.velocity) != n:
+            self.rejected += 1
+            self.get_logger().warning('input of the wrong size ignored',
+                                      throttle_duration_sec=1.0)
+            return
+        q = np.frombuffer(joints.position, float)
+        dq = np.frombuffer(joints.velocity, float)
+        k = round(stamp_to_ns(joints.header.stamp) / self.period_ns)
+        if k == 0:
+            self.observer.reset(q, dq, motor[0])
+            estimate = self.observer.estimate(dq, motor[0])
+        else:
+            estimate = self.observer.update(q, dq, motor[0], motor[1])
+        self._estimate_pub.publish(self._estimate_msg.fill(estimate))
+
+
+def main(args=None):
+    return run_node(NdoNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
