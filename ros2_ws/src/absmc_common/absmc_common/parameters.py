@@ -100,6 +100,11 @@ def _is_number(value):
         value, (bool, np.bool_))
 
 
+def _is_whole(value):
+    # NaN and inf are not whole numbers (and int() of them raises ValueError/OverflowError).
+    return math.isfinite(value) and float(value) == int(value)
+
+
 def _coerce(param, value, where):
     """Return value converted to the parameter's kind, or raise naming what was expected."""
     expected = param.kind.replace('_', ' ')
@@ -112,7 +117,7 @@ def _coerce(param, value, where):
             raise bad
         return bool(value)
     if kind == 'integer':
-        if not _is_number(value) or float(value) != int(value):
+        if not _is_number(value) or not _is_whole(value):
             raise bad
         return int(value)
     if kind == 'double':
@@ -132,7 +137,7 @@ def _coerce(param, value, where):
     if not all(_is_number(item) for item in value):
         raise bad
     if kind == 'integer_array':
-        if any(float(item) != int(item) for item in value):
+        if not all(_is_whole(item) for item in value):
             raise bad
         return [int(item) for item in value]
     return [float(item) for item in value]
