@@ -25,6 +25,11 @@ METRIC_UNITS = {
 }
 
 
+# Arrays every trace file holds (estimated_disturbance and diagnostics are optional).
+_TRACE_KEYS = ('time', 'joint_names', 'position', 'velocity', 'current', 'reference',
+               'command', 'true_disturbance', 'diagnostic_labels', 'scenario', 'controller')
+
+
 @dataclass
 class Trace:
     """One run, sample by sample. K samples, n joints.
@@ -84,7 +89,13 @@ class Trace:
             data = np.load(path, allow_pickle=False)
         except (OSError, ValueError) as error:
             raise AnalysisError(f'cannot read trace {str(path)!r}: {error}') from None
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise AnalysisError(f'cannot read trace {str(path)!r}: not an .npz archive')
         with data:
+            missing = [key for key in _TRACE_KEYS if key not in data.files]
+            if missing:
+                raise AnalysisError(f'cannot read trace {str(path)!r}: no array '
+                                    + ', '.join(missing))
             optional = {key: data[key] for key in ('estimated_disturbance', 'diagnostics')
                         if key in data}
             return cls(time=data['time'], joint_names=[str(n) for n in data['joint_names']],
