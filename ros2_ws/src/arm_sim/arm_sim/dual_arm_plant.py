@@ -1,0 +1,835 @@
+"""The dual-arm multibody plant: 14 DC-motor joints driving the humanoid in PyBullet (ROS-free).
+
+The robot is ``urdf/dual_arm.urdf`` (see :mod:`arm_sim.robot_model` and docs/robot.md): a
+fixed torso with two mirrored 7-DOF arms. Every joint j is driven by a DC motor through a
+gear of ratio n_j (eq. 1 per joint, coefficients from a
+:class:`absmc_common.motor_model.MotorJointModel`)::
+
+    L_j*i_j' = -R_j*i_j - Kb_j*dq_j + u_j - d3_j              (Kb_j at the joint side)
+    (M(q) + A)*q'' + C(q, dq)*dq + G(q) = n_j*Kt_j*i_j - B_j*dq_j + torque_j + (M + A)*d2
+
+M, C, G are PyBullet's (the URDF's masses and inertias); A = diag(n_j²*J_rotor_j) is the
+rotor inertia reflected through the gear (the *armature*), which PyBullet has no notion of.
+Mt, B and N of the model are the controller's *nominal* values: the plant uses the model's
+n*Kt, R/L, Kb/L, 1/L and B = b*Mt (the viscous friction), never Mt or N, whose truth is the
+multibody's. :func:`nominal_joint_inertia` gives a sensible nominal Mt_j.
+
+PyBullet setup. The body is loaded with URDF_USE_INERTIA_FROM_FILE (otherwise PyBullet
+recomputes inertias from the collision shapes); the default velocity motors of the
+revolute joints are disabled (VELOCITY_CONTROL with force 0) and every joint torque is
+applied with TORQUE_CONTROL, which PyBullet clears after each physics step; joint damping and
+the links' default linear/angular damping (0.04) are set to 0; the joint velocity clamp
+(maxJointVelocity, 100 rad/s by default) is raised to 1e6 rad/s so that it never acts.
+URDF joint position limits are enforced by PyBullet (joint-limit constraints, solved with
+``numSolverIterations``); torque and speed limits are not (they are informative). Self
+collision is off (PyBullet's default); there is no ground.
+
+Armature. PyBullet's forward dynamics gives q'' = M^-1*(tau' - h), h = C*dq + G. Applying
+
+    tau' = h + M*((M + A)^-1*(tau - h) + d2)
+
+gives exactly q'' = (M + A)^-1*(tau - h) + d2. M and h come from PyBullet's
+calculateMassMatrix and calculateInverseDynamics, evaluated on copies of the robot in a
+second PyBullet client: PyBullet builds its inverse-dynamics tree once per body and does
+not update it after changeDynamics, so every inertia configuration used by an inertia
+change (below) gets its own copy, loaded at construction.
+
+Time stepping. Each sample Ts is split into ``substeps`` physics steps of h = Ts/substeps,
+the command held (zero-order hold). As in :mod:`arm_sim.pybullet_plant`, PyBullet's
+semi-implicit Euler step (w += h*a; q += h*w) is read as the leapfrog scheme: PyBullet's
+joint velocity w is the velocity at the half step, the torque is evaluated at the integer
+step (current i_n, disturbances at t_n, velocity 1.5*w_n - 0.5*w_(n-1) for the friction
+term, the exact v at a sample), and the current is integrated exactly over each step with
+the mid-step velocity w_(n+1) held and d3 at mid-step (i relaxes to
+(u - d3 - Kb*w)/R with time constant L/R). At a sample the plant solves
+v = w + h/2*a(q, v, i) for the reported velocity, with a = (M + A)^-1*(tau - h) + d2
+linear in v through -B*v (the Coriolis term is taken at w). Second order in h.
+
+Disturbances (see :mod:`arm_sim.disturbances`): ``d3`` (V) enters the current equation;
+``torque`` (N·m) is added to the joint torque; ``d2`` (rad/s²) is added exactly to q''
+(as the torque (M + A)*d2). Inertia changes, ``'<link> inertia add=A [start=T0] [end=T1]
+[shape=disc|sphere]'`` (for example ``'left_link_1 inertia add=1.0 start=1.0 end=3.0'``,
+the paper's experiment 2), add A kg·m² to the link's moment of inertia about its joint axis
+(its local z axis) for T0 <= t <= T1, through changeDynamics(localInertiaDiagonal=...) on
+entering and leaving the window. ``shape=disc`` (default) adds (A/2, A/2, A) on the link's
+(x, y, z) axes, the inertia of a thin disc about its axis and the least addition that keeps
+the tensor physical (PyBullet's inverse dynamics refuses Ixx + Iyy < Izz); ``sphere`` adds
+(A, A, A).
+
+True disturbances (:meth:`DualArmPlant.true_disturbance`): D2 is the lumped disturbance
+relative to the nominal model, q''_true - (a*i - b*dq + c*sin(q)), with q''_true the
+acceleration from the dynamics at the sample, (M + A)^-1*(n*Kt*i - B*dq + torque - h) + d2
+(exact at t_k, not a finite difference over the last sample; joint-limit constraint forces
+are not included); D3 = -d3/L.
+"""
+
+from collections import namedtuple
+from dataclasses import dataclass
+import math
+
+import numpy as np
+import pybullet
+
+from absmc_common.motor_model import MotorJointModel
+from absmc_common.parameters import Param, per_joint
+from absmc_common.timing import ns_to_s
+from arm_sim import robot_model
+from arm_sim.disturbances import DisturbanceSet
+from arm_sim.errors import ArmSimError
+
+GRAVITY = 9.81                  # m/s², along -z
+MAX_JOINT_VELOCITY = 1e6        # rad/s: PyBullet's velocity clamp, raised so it never acts
+SOLVER_ITERATIONS = 50          # PyBullet's default; only joint limits use the solver
+JOINT_NAMES = robot_model.JOINT_NAMES
+SIDES = robot_model.SIDES
+NOMINAL_POSTURE = 'ready'
+INERTIA_SHAPES = ('disc', 'sphere')
+# Links whose inertia may change: the arm links and the hands.
+MOVING_LINKS = robot_model.ARM_LINK_NAMES + tuple(robot_model.EE_LINKS[s] for s in SIDES)
+
+Pose = namedtuple('Pose', ('position', 'orientation'))
+Pose.__doc__ = 'A frame: position (3,) in m and unit quaternion (x, y, z, w).'
+Wrench = namedtuple('Wrench', ('force', 'torque'))
+Wrench.__doc__ = 'A wrench: force (3,) in N and torque (3,) in N·m.'
+
+
+# --- inertia changes ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class InertiaChange:
+    """A change of one link's inertia over a time window.
+
+    Parameters
+    ----------
+    link : str
+        Link name, one of :data:`MOVING_LINKS`.
+    added : float
+        Added moment of inertia about the link's joint axis (its z axis) in kg·m².
+    start, end : float
+        The window T0 <= t <= T1 in s (end may be inf).
+    shape : str
+        ``'disc'``: adds (A/2, A/2, A) on the link's (x, y, z) axes; ``'sphere'``: (A, A, A).
+    """
+
+    link: str
+    added: float
+    start: float = 0.0
+    end: float = math.inf
+    shape: str = 'disc'
+
+    def diagonal(self):
+        """Added inertia diagonal (x, y, z) in kg·m², in the link's inertial frame."""
+        a = self.added
+        return np.array((0.5 * a, 0.5 * a, a) if self.shape == 'disc' else (a, a, a))
+
+    def active(self, t_ns):
+        """Whether the change is in force at time t_ns (ns): start <= t <= end."""
+        if t_ns < round(self.start * 1e9):
+            return False
+        return math.isinf(self.end) or t_ns <= round(self.end * 1e9)
+
+
+def parse_inertia_change(text, link_names=MOVING_LINKS):
+    """Parse ``'<link> inertia add=A [start=T0] [end=T1] [shape=disc|sphere]'``.
+
+    Returns
+    -------
+    InertiaChange
+
+    Raises
+    ------
+    ArmSimError
+        Naming the bad word and what was expected (unknown link, missing add, ...).
+    """
+    words = text.split()
+    where = f'inertia change {text!r}'
+    if len(words) < 2 or words[1] != 'inertia':
+        raise ArmSimError(f'{where}: expected "<link> inertia add=A [start=T0] [end=T1] '
+                          '[shape=disc|sphere]"')
+    link = words[0]
+    if link not in link_names:
+        raise ArmSimError(f'{where}: unknown link {link!r}; expected one of: '
+                          + ', '.join(link_names))
+    values = {'start': 0.0, 'end': math.inf, 'shape': 'disc'}
+    given = set()
+    for word in words[2:]:
+        key, sep, value = word.partition('=')
+        if not sep or key not in ('add', 'start', 'end', 'shape'):
+            raise ArmSimError(f'{where}: unexpected {word!r}; an inertia change takes '
+                              'key=value with keys add, start, end, shape')
+        if key == 'shape':
+            if value not in INERTIA_SHAPES:
+                raise ArmSimError(f'{where}: unknown shape {value!r}; expected one of: '
+                                  + ', '.join(INERTIA_SHAPES))
+            values[key] = value
+        else:
+            try:
+                number = float(value)
+            except ValueError:
+                raise ArmSimError(f'{where}: {key}={value!r} is not a number') from None
+            if math.isnan(number) or (key != 'end' and math.isinf(number)):
+                raise ArmSimError(f'{where}: {key}={value!r} must be finite')
+            values[key] = number
+        given.add(key)
+    if 'add' not in given:
+        raise ArmSimError(f'{where}: missing add=A (kg·m²)')
+    if values['end'] < values['start']:
+        raise ArmSimError(f'{where}: end {values["end"]!r} s is before start '
+                          f'{values["start"]!r} s')
+    return InertiaChange(link, values['add'], values['start'], values['end'],
+                         values['shape'])
+
+
+def split_disturbance_specs(specs):
+    """Split disturbance strings into channel terms and inertia changes.
+
+    Parameters
+    ----------
+    specs : sequence of str
+        Terms of :mod:`arm_sim.disturbances` (``'<joint> <channel> <term> ...'``) mixed with
+        inertia changes (``'<link> inertia ...'``).
+
+    Returns
+    -------
+    tuple of list of str
+        (channel terms, inertia changes), each in the given order.
+    """
+    channels, inertia = [], []
+    for text in specs:
+        words = text.split()
+        (inertia if len(words) > 1 and words[1] == 'inertia' else channels).append(text)
+    return channels, inertia
+
+
+# --- rigid-body queries ------------------------------------------------------------------
+def _load_robot(urdf_path, client, flags=0):
+    try:
+        body = pybullet.loadURDF(urdf_path, useFixedBase=True,
+                                 flags=pybullet.URDF_USE_INERTIA_FROM_FILE | flags,
+                                 physicsClientId=client)
+    except pybullet.error as error:
+        raise ArmSimError(f'PyBullet could not load {urdf_path!r}: {error}') from None
+    joints = {}
+    links = {robot_model.TORSO_LINK: -1}
+    for index in range(pybullet.getNumJoints(body, physicsClientId=client)):
+        info = pybullet.getJointInfo(body, index, physicsClientId=client)
+        joints[info[1].decode()] = (index, info[2])
+        links[info[12].decode()] = index
+    revolute = [name for name, (_, kind) in joints.items() if kind == pybullet.JOINT_REVOLUTE]
+    if tuple(revolute) != JOINT_NAMES:
+        raise ArmSimError(f'{urdf_path!r}: expected the revolute joints {JOINT_NAMES}, got '
+                          f'{tuple(revolute)}')
+    missing = [name for name in MOVING_LINKS + tuple(robot_model.BASE_LINKS.values())
+               if name not in links]
+    if missing:
+        raise ArmSimError(f'{urdf_path!r}: missing links {missing}')
+    return body, joints, links
+
+
+class _RigidBodyModel:
+    """Mass matrix and bias torques of the robot, in a PyBullet client of their own.
+
+    One copy of the robot per inertia configuration (a tuple of active InertiaChange
+    indices): PyBullet's inverse-dynamics tree of a body is built on the first query and
+    never follows changeDynamics afterwards.
+    """
+
+    def __init__(self, urdf_path, gravity, changes=()):
+        self.urdf_path = urdf_path
+        self.changes = tuple(changes)
+        self.client = pybullet.connect(pybullet.DIRECT)
+        if self.client < 0:
+            raise ArmSimError('could not connect to a PyBullet DIRECT server')
+        pybullet.setGravity(0.0, 0.0, -gravity, physicsClientId=self.client)
+        self._bodies = {}
+        self._zeros = [0.0] * len(JOINT_NAMES)
+        self.base_inertia = {}
+        body = self.body(())
+        for link in MOVING_LINKS:
+            self.base_inertia[link] = np.array(pybullet.getDynamicsInfo(
+                body, self.links[link], physicsClientId=self.client)[2])
+
+    def body(self, key):
+        """Body id of the copy for the configuration ``key`` (loaded on first use)."""
+        body = self._bodies.get(key)
+        if body is None:
+            body, _, self.links = _load_robot(
+                self.urdf_path, self.client,
+                pybullet.URDF_IGNORE_VISUAL_SHAPES | pybullet.URDF_IGNORE_COLLISION_SHAPES)
+            if key:
+                for link, diagonal in self.inertia_diagonals(key).items():
+                    pybullet.changeDynamics(body, self.links[link],
+                                            localInertiaDiagonal=diagonal.tolist(),
+                                            physicsClientId=self.client)
+            self._bodies[key] = body
+            # Build the inverse-dynamics tree now, with the changed inertia.
+            self.mass_matrix(key, np.zeros(len(JOINT_NAMES)))
+        return body
+
+    def inertia_diagonals(self, key):
+        """Inertia diagonal (kg·m²) of every link touched by a change, in configuration key."""
+        diagonals = {}
+        for index, change in enumerate(self.changes):
+            diagonal = diagonals.setdefault(change.link,
+                                            self.base_inertia[change.link].copy())
+            if index in key:
+                diagonal += change.diagonal()
+        for link, (ixx, iyy, izz) in diagonals.items():
+            if min(ixx, iyy, izz) <= 0.0 or ixx + iyy < izz or iyy + izz < ixx \
+                    or izz + ixx < iyy:
+                raise ArmSimError(
+                    f'inertia change of {link}: the inertia diagonal {diagonals[link]} '
+                    'kg·m² is not physical (positive, each <= the sum of the other two)')
+        return diagonals
+
+    def mass_matrix(self, key, q):
+        """M(q) in kg·m² (rigid bodies only, no armature), shape (14, 14)."""
+        try:
+            return np.array(pybullet.calculateMassMatrix(
+                self.body(key), q.tolist(), physicsClientId=self.client))
+        except pybullet.error as error:
+            raise ArmSimError(f'PyBullet mass matrix failed at q = {q.tolist()}: {error}') \
+                from None
+
+    def bias(self, key, q, dq):
+        """h(q, dq) = C(q, dq)*dq + G(q) in N·m, shape (14,): inverse dynamics at q'' = 0."""
+        return np.array(pybullet.calculateInverseDynamics(
+            self.body(key), q.tolist(), dq.tolist(), self._zeros,
+            physicsClientId=self.client))
+
+    def close(self):
+        """Disconnect the query client."""
+        if self.client is not None:
+            if pybullet.isConnected(physicsClientId=self.client):
+                pybullet.disconnect(physicsClientId=self.client)
+            self.client = None
+
+
+def nominal_joint_inertia(posture=NOMINAL_POSTURE, armature=None, urdf_path=None,
+                          gravity=GRAVITY):
+    """Nominal joint inertias Mt_j = M_jj(posture) + n_j²*J_rotor_j, shape (14,), kg·m².
+
+    Parameters
+    ----------
+    posture : str or array_like, shape (14,)
+        A name of :data:`arm_sim.robot_model.POSTURES` or joint positions in rad.
+    armature : array_like, shape (14,), optional
+        Reflected rotor inertias n²*J_rotor in kg·m²; by default the robot's motors'.
+    urdf_path : str, optional
+        The robot's URDF; by default the shipped one.
+    gravity : float
+        Gravitational acceleration in m/s² (no effect on M).
+    """
+    q = robot_model.posture(posture) if isinstance(posture, str) else np.asarray(
+        posture, dtype=float)
+    if armature is None:
+        armature = robot_model.motor_table()['armature']
+    model = _RigidBodyModel(urdf_path or robot_model.default_urdf_path(), gravity)
+    try:
+        mass = model.mass_matrix((), q)
+    finally:
+        model.close()
+    return np.diag(mass) + per_joint(armature, 'armature', len(JOINT_NAMES))
+
+
+def default_motor_model(posture=NOMINAL_POSTURE, urdf_path=None):
+    """The robot's drives as a MotorJointModel, nominal Mt from :func:`nominal_joint_inertia`.
+
+    N = 0 (no nominal gravity model: gravity and coupling land in D2).
+    """
+    table = robot_model.motor_table()
+    return MotorJointModel.from_physical(
+        Kt=table['Kt'], Mt=nominal_joint_inertia(posture, table['armature'], urdf_path),
+        B=table['B'], N=0.0, R=table['R'], Kb=table['Kb'], L=table['L'],
+        gear_ratio=table['gear_ratio'], joint_count=len(JOINT_NAMES))
+
+
+def motor_parameter_values(posture=NOMINAL_POSTURE, urdf_path=None):
+    """The ``motor.*`` parameters (per-joint lists) of the robot, for a scenario file."""
+    table = robot_model.motor_table()
+    mt = nominal_joint_inertia(posture, table['armature'], urdf_path)
+    values = {'motor.Mt': mt, 'motor.N': np.zeros(len(JOINT_NAMES))}
+    for key in ('Kt', 'B', 'R', 'Kb', 'L', 'gear_ratio'):
+        values[f'motor.{key}'] = table[key]
+    return {key: [float(v) for v in value] for key, value in sorted(values.items())}
+
+
+# --- the plant ---------------------------------------------------------------------------
+class DualArmPlant:
+    """The dual-arm humanoid: 14 DC-motor joints, multibody dynamics by PyBullet.
+
+    Same interface as :class:`arm_sim.plant.AnalyticJointPlant`.
+
+    Parameters
+    ----------
+    model : absmc_common.motor_model.MotorJointModel
+        Motor coefficients of the 14 joints (n*Kt, R/L, Kb/L, 1/L, B = b*Mt are used; Mt
+        and N are the nominal values of the controller, unused here).
+    disturbances : arm_sim.disturbances.DisturbanceSet
+        Over :data:`JOINT_NAMES`: d2 (rad/s²), d3 (V), torque (N·m) per joint.
+    initial_state : array_like, shape (3, 14)
+        Rows q (rad, within the joint limits), dq (rad/s), i (A).
+    period_ns : int
+        Sample period Ts in ns.
+    substeps : int
+        Physics steps per sample (>= 1); the physics step is Ts/substeps. 2 (0.5 ms at
+        1 kHz) costs about 0.2 ms of CPU per sample (docs/robot.md).
+    armature : array_like, shape (14,), optional
+        Reflected rotor inertias n²*J_rotor in kg·m² (>= 0); by default the robot's
+        motors' (:func:`arm_sim.robot_model.motor_table`).
+    inertia_changes : sequence of str or InertiaChange
+        Link inertia changes, ``'<link> inertia add=A [start=T0] [end=T1] [shape=...]'``.
+    urdf_path : str, optional
+        The robot's URDF; by default the shipped ``urdf/dual_arm.urdf``.
+    gravity : float
+        Gravitational acceleration in m/s², along -z of the world (= torso) frame.
+    solver_iterations : int
+        PyBullet's numSolverIterations (joint-limit constraints only).
+    """
+
+    def __init__(self, model, disturbances, initial_state, period_ns, substeps=2,
+                 armature=None, inertia_changes=(), urdf_path=None, gravity=GRAVITY,
+                 solver_iterations=SOLVER_ITERATIONS):
+        self._client = None
+        self._rigid = None
+        if int(substeps) < 1:
+            raise ArmSimError(f'substeps must be >= 1, got {substeps!r}')
+        n = len(JOINT_NAMES)
+        if model.joint_count != n:
+            raise ArmSimError(f'the dual-arm plant has {n} joints, the motor model '
+                              f'{model.joint_count}')
+        if tuple(disturbances.joint_names) != JOINT_NAMES:
+            raise ArmSimError(f'disturbances must be over the joints {JOINT_NAMES}, got '
+                              f'{tuple(disturbances.joint_names)}')
+        self.model = model
+        self.disturbances = disturbances
+        self.period_ns = int(period_ns)
+        self.substeps = int(substeps)
+        self.joint_names = JOINT_NAMES
+        self.urdf_path = urdf_path or robot_model.default_urdf_path()
+        self._friction = model.b * model.torque_per_amp / model.a      # B in N·m·s/rad
+        if armature is None:
+            armature = robot_model.motor_table()['armature']
+        self.armature = per_joint(armature, 'armature', n)
+        if not np.all(self.armature >= 0.0):
+            raise ArmSimError(f'armature must be >= 0 kg·m², got {self.armature}')
+        self.inertia_changes = tuple(
+            change if isinstance(change, InertiaChange) else parse_inertia_change(change)
+            for change in inertia_changes)
+        self._h = self.period_ns * 1e-9 / self.substeps
+        self._armature_matrix = np.diag(self.armature)
+        self._implicit_matrix = np.diag(self.armature + 0.5 * self._h * self._friction)
+        self._sub_ns = [self.period_ns * k // self.substeps for k in range(self.substeps)]
+        self._decay = np.exp(-model.r_over_l * self._h)
+        self._needs_model = bool(np.any(self.armature > 0.0)) or disturbances.has('d2')
+        self._rigid = _RigidBodyModel(self.urdf_path, gravity, self.inertia_changes)
+        self._connect(gravity, solver_iterations)
+        self._preload_inertia_configurations()
+        self.step_index = 0
+        self._inertia_key = ()
+        self.state = initial_state
+
+    # --- PyBullet world ------------------------------------------------------------------
+    def _connect(self, gravity, solver_iterations):
+        cid = pybullet.connect(pybullet.DIRECT)
+        if cid < 0:
+            raise ArmSimError('could not connect to a PyBullet DIRECT server')
+        self._client = cid
+        pybullet.setGravity(0.0, 0.0, -gravity, physicsClientId=cid)
+        pybullet.setTimeStep(self._h, physicsClientId=cid)
+        # Reaction wrenches about the joint origin, in the child link's frame.
+        pybullet.setPhysicsEngineParameter(
+            numSolverIterations=int(solver_iterations),
+            jointFeedbackMode=pybullet.JOINT_FEEDBACK_IN_JOINT_FRAME, physicsClientId=cid)
+        self._body, joints, self._links = _load_robot(self.urdf_path, cid)
+        body = self._body
+        self._joints = [joints[name][0] for name in JOINT_NAMES]
+        self._ee_joints = {side: joints[robot_model.EE_JOINTS[side]][0] for side in SIDES}
+        self._ee_links = [self._links[robot_model.EE_LINKS[side]] for side in SIDES]
+        for link in range(-1, pybullet.getNumJoints(body, physicsClientId=cid)):
+            pybullet.changeDynamics(body, link, linearDamping=0.0, angularDamping=0.0,
+                                    physicsClientId=cid)
+        for joint in self._joints:
+            pybullet.changeDynamics(body, joint, jointDamping=0.0,
+                                    maxJointVelocity=MAX_JOINT_VELOCITY, physicsClientId=cid)
+            # The default velocity motor holds the joint still (a velocity-0 constraint);
+            # force 0 disables it, so the joint moves under the applied torque alone.
+            pybullet.setJointMotorControl2(body, joint, pybullet.VELOCITY_CONTROL,
+                                           targetVelocity=0.0, force=0.0, physicsClientId=cid)
+        for joint in self._ee_joints.values():
+            pybullet.enableJointForceTorqueSensor(body, joint, True, physicsClientId=cid)
+        self._lower = np.array([pybullet.getJointInfo(body, j, physicsClientId=cid)[8]
+                                for j in self._joints])
+        self._upper = np.array([pybullet.getJointInfo(body, j, physicsClientId=cid)[9]
+                                for j in self._joints])
+        # Arm base frames are fixed to the torso: world -> base transforms, once.
+        self._base_inverse = {}
+        for side in SIDES:
+            state = pybullet.getLinkState(body, self._links[robot_model.BASE_LINKS[side]],
+                                          computeForwardKinematics=True, physicsClientId=cid)
+            self._base_inverse[side] = pybullet.invertTransform(state[4], state[5])
+
+    def _preload_inertia_configurations(self):
+        """Load the rigid-body copies of every configuration met between window edges."""
+        edges = {0}
+        for change in self.inertia_changes:
+            edges.add(round(change.start * 1e9))
+            if not math.isinf(change.end):
+                edges.update((round(change.end * 1e9), round(change.end * 1e9) + 1))
+        for t_ns in sorted(edges):
+            self._rigid.body(self._key_at(max(t_ns, 0)))
+
+    def _key_at(self, t_ns):
+        return tuple(k for k, change in enumerate(self.inertia_changes)
+                     if change.active(t_ns))
+
+    def _update_inertia(self, t_ns):
+        """Apply the inertia configuration in force at t_ns (ns) to the simulated body."""
+        key = self._key_at(t_ns)
+        if key == self._inertia_key:
+            return
+        for link, diagonal in self._rigid.inertia_diagonals(key).items():
+            pybullet.changeDynamics(self._body, self._links[link],
+                                    localInertiaDiagonal=diagonal.tolist(),
+                                    physicsClientId=self._client)
+        self._inertia_key = key
+
+    def close(self):
+        """Disconnect from PyBullet; the plant cannot step afterwards."""
+        if self._client is not None:
+            if pybullet.isConnected(physicsClientId=self._client):
+                pybullet.disconnect(physicsClientId=self._client)
+            self._client = None
+        if self._rigid is not None:
+            self._rigid.close()
+            self._rigid = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: pybullet may already be gone
+            pass
+
+    # --- interface of AnalyticJointPlant -------------------------------------------------
+    @property
+    def joint_count(self):
+        """Number of joints n (14)."""
+        return len(JOINT_NAMES)
+
+    @property
+    def time_ns(self):
+        """Time of the current sample in ns."""
+        return self.step_index * self.period_ns
+
+    @property
+    def state(self):
+        """State at the current sample, read-only, shape (3, 14): q (rad), dq (rad/s), i (A).
+
+        Assigning a (3, 14) array resets PyBullet's joints to it (time is kept).
+        """
+        return self._state
+
+    @state.setter
+    def state(self, value):
+        n = self.joint_count
+        state = np.array(value, dtype=float)
+        if state.shape != (3, n) or not np.all(np.isfinite(state)):
+            raise ArmSimError(f'state: expected a finite (3, {n}) array, got {value!r}')
+        q, v, i = state
+        outside = (q < self._lower) | (q > self._upper)
+        if np.any(outside):
+            names = [JOINT_NAMES[k] for k in np.flatnonzero(outside)]
+            raise ArmSimError(f'state: {", ".join(names)} outside the joint limits '
+                              f'[{self._lower.round(4).tolist()}, '
+                              f'{self._upper.round(4).tolist()}] rad')
+        self._ensure_open()
+        t_ns = self.time_ns
+        self._update_inertia(t_ns)
+        t = ns_to_s(t_ns)
+        # PyBullet's velocity is the half-step one, w = v - h/2*a.
+        mass = self._rigid.mass_matrix(self._inertia_key, q)
+        bias = self._rigid.bias(self._inertia_key, q, v)
+        torque, d2 = self._external(t)
+        tau = self.model.torque_per_amp * i - self._friction * v + torque
+        acceleration = np.linalg.solve(mass + self._armature_matrix, tau - bias) + d2
+        w = v - 0.5 * self._h * acceleration
+        for k, joint in enumerate(self._joints):
+            pybullet.resetJointState(self._body, joint, q[k], w[k],
+                                     physicsClientId=self._client)
+        self._current = i.copy()
+        self._w = w
+        self._sample = self._acceleration(q, w, i, t)
+        self._w_previous = w - self._h * self._sample[0]
+        self._set_state(q, v, i)
+
+    def _set_state(self, q, v, i):
+        state = np.array((q, v, i))
+        state.flags.writeable = False
+        self._state = state
+
+    def _ensure_open(self):
+        if self._client is None:
+            raise ArmSimError('the dual-arm plant is closed')
+
+    def true_disturbance(self):
+        """True lumped disturbances at the current sample, as the NDO should estimate them.
+
+        Returns
+        -------
+        ndarray, shape (2, 14)
+            Row 0: D2 = q''_true - (a*i - b*dq + c*sin(q)) in rad/s², q''_true from the
+            dynamics at the sample; row 1: D3 = -d3/L in A/s.
+        """
+        q, v, i = self._state
+        d3 = self.disturbances.evaluate('d3', ns_to_s(self.time_ns))
+        d2 = self._sample[0] - self.model.phi2(q, v, i)
+        return np.vstack((d2, -d3 / self.model.inductance))
+
+    # --- dynamics ------------------------------------------------------------------------
+    def _external(self, t):
+        """Torque (N·m) and acceleration (rad/s²) disturbances at t (s), shape (14,) each."""
+        dist = self.disturbances
+        torque = dist.evaluate('torque', t) if dist.has('torque') else 0.0
+        d2 = dist.evaluate('d2', t) if dist.has('d2') else 0.0
+        return torque, d2
+
+    def _acceleration(self, q, w, i, t):
+        """Joint accelerations at a sample, the velocity v = w + h/2*a implicit in -B*v.
+
+        Parameters
+        ----------
+        q, w : ndarray, shape (14,)
+            Positions (rad) and PyBullet's half-step velocities (rad/s).
+        i : ndarray, shape (14,)
+            Currents in A.
+        t : float
+            Time in s.
+
+        Returns
+        -------
+        tuple
+            (a in rad/s², the torque tau' in N·m that makes PyBullet's step apply a).
+        """
+        key = self._inertia_key
+        mass = self._rigid.mass_matrix(key, q)
+        bias = self._rigid.bias(key, q, w)
+        torque, d2 = self._external(t)
+        drive = self.model.torque_per_amp * i + torque
+        # (M + A)*(a - d2) = drive - B*(w + h/2*a) - h(q, w), solved for a - d2:
+        acceleration = np.linalg.solve(
+            mass + self._implicit_matrix,
+            drive - self._friction * (w + 0.5 * self._h * d2) - bias) + d2
+        return acceleration, bias + mass @ acceleration
+
+    def _explicit_torque(self, q, w, v, i, t):
+        """Torque tau' (N·m) to apply to PyBullet at an inner step, v (rad/s) explicit."""
+        torque, d2 = self._external(t)
+        tau = self.model.torque_per_amp * i - self._friction * v + torque
+        if not self._needs_model:
+            return tau
+        key = self._inertia_key
+        mass = self._rigid.mass_matrix(key, q)
+        bias = self._rigid.bias(key, q, w)
+        return bias + mass @ (np.linalg.solve(mass + self._armature_matrix, tau - bias) + d2)
+
+    def step(self, command):
+        """Apply the voltage command over one sample and advance to the next sample.
+
+        Parameters
+        ----------
+        command : array_like, shape (14,)
+            Motor voltages in V, held over [t_k, t_k+1].
+
+        Raises
+        ------
+        ArmSimError
+            When the command has the wrong length or a non-finite value; the state is then
+            left unchanged.
+        """
+        u = np.asarray(command, dtype=float)
+        if u.shape != (self.joint_count,) or not np.all(np.isfinite(u)):
+            raise ArmSimError(
+                f'command: expected {self.joint_count} finite voltages, got {command!r}')
+        self._ensure_open()
+        m = self.model
+        h = self._h
+        cid = self._client
+        body = self._body
+        joints = self._joints
+        dist = self.disturbances
+        has_d3 = dist.has('d3')
+        t0_ns = self.time_ns
+        gu = m.g * u
+        i = self._current
+        w = self._w
+        w_previous = self._w_previous
+        q = self._state[0]
+        tau = self._sample[1]
+        for sub in range(self.substeps):
+            t_ns = t0_ns + self._sub_ns[sub]
+            t = ns_to_s(t_ns)
+            if sub:
+                self._update_inertia(t_ns)
+                v = 1.5 * w - 0.5 * w_previous         # velocity at t, second order
+                tau = self._explicit_torque(q, w, v, i, t)
+            pybullet.setJointMotorControlArray(body, joints, pybullet.TORQUE_CONTROL,
+                                               forces=tau.tolist(), physicsClientId=cid)
+            pybullet.stepSimulation(physicsClientId=cid)
+            w_previous = w
+            states = pybullet.getJointStates(body, joints, physicsClientId=cid)
+            q = np.array([s[0] for s in states])
+            w = np.array([s[1] for s in states])    # velocity at t + h/2
+            drive = gu
+            if has_d3:
+                drive = gu - m.g * dist.evaluate('d3', t + 0.5 * h)
+            # Exact over the step with w held: i -> (g*(u - d3) - (Kb/L)*w)/(R/L).
+            i_final = (drive - m.kb_over_l * w) / m.r_over_l
+            i = i_final + (i - i_final) * self._decay
+        self.step_index += 1
+        t1_ns = self.time_ns
+        self._update_inertia(t1_ns)
+        self._sample = self._acceleration(q, w, i, ns_to_s(t1_ns))
+        v = w + 0.5 * h * self._sample[0]
+        self._current = i
+        self._w = w
+        self._w_previous = w_previous
+        self._set_state(q, v, i)
+
+    # --- robot quantities ----------------------------------------------------------------
+    def _posture(self, q):
+        if q is None:
+            return self._state[0]
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.joint_count,) or not np.all(np.isfinite(q)):
+            raise ArmSimError(f'q: expected {self.joint_count} finite positions, got {q!r}')
+        return q
+
+    def gravity_torques(self, q=None):
+        """Joint torques in N·m that hold the arms still against gravity at q, shape (14,).
+
+        Parameters
+        ----------
+        q : array_like, shape (14,), optional
+            Joint positions in rad; by default the current ones.
+        """
+        self._ensure_open()
+        q = self._posture(q)
+        return self._rigid.bias(self._inertia_key, q, np.zeros(self.joint_count))
+
+    def hold_currents(self, q=None):
+        """Motor currents in A whose torque n*Kt*i equals :meth:`gravity_torques`, (14,)."""
+        return self.gravity_torques(q) / self.model.torque_per_amp
+
+    def joint_space_inertia(self, q=None):
+        """M(q) + A in kg·m², shape (14, 14): rigid bodies plus reflected rotor inertia."""
+        self._ensure_open()
+        q = self._posture(q)
+        return self._rigid.mass_matrix(self._inertia_key, q) + self._armature_matrix
+
+    def end_effector_poses(self):
+        """Poses of the hand frames ``left_ee`` and ``right_ee`` at the current sample.
+
+        Returns
+        -------
+        dict
+            ``{'left': {'world': Pose, 'base': Pose}, 'right': {...}}``: position (3,) in m
+            and quaternion (x, y, z, w) of the end-effector frame in the world (= torso)
+            frame and in the arm's base frame (``left_base`` / ``right_base``).
+        """
+        self._ensure_open()
+        states = pybullet.getLinkStates(self._body, self._ee_links,
+                                        computeForwardKinematics=True,
+                                        physicsClientId=self._client)
+        poses = {}
+        for side, state in zip(SIDES, states):
+            inverse = self._base_inverse[side]
+            position, orientation = pybullet.multiplyTransforms(
+                inverse[0], inverse[1], state[4], state[5])
+            poses[side] = {
+                'world': Pose(np.array(state[4]), np.array(state[5])),
+                'base': Pose(np.array(position), np.array(orientation)),
+            }
+        return poses
+
+    def wrist_wrenches(self, frame='sensor'):
+        """Wrenches measured by the wrist force/torque sensors (joints ``<side>_ee_joint``).
+
+        The wrench is the one the hand (and whatever it holds) exerts on the arm, about the
+        sensor origin (the tool flange, origin of the ``<side>_ee`` frame), as a wrist
+        sensor reads it: at rest, the hand's weight and its moment. It comes from the last
+        physics step (zeros before the first step).
+
+        Parameters
+        ----------
+        frame : str
+            ``'sensor'``: components in the ``<side>_ee`` frame; ``'world'``: in the world.
+
+        Returns
+        -------
+        dict
+            ``{'left': Wrench, 'right': Wrench}``, force (3,) in N, torque (3,) in N·m.
+        """
+        if frame not in ('sensor', 'world'):
+            raise ArmSimError(f"frame: expected 'sensor' or 'world', got {frame!r}")
+        self._ensure_open()
+        wrenches = {}
+        for side in SIDES:
+            reaction = np.array(pybullet.getJointState(
+                self._body, self._ee_joints[side], physicsClientId=self._client)[2])
+            # PyBullet gives the parent's wrench on the child (the hand): negate.
+            force, torque = -reaction[:3], -reaction[3:]
+            if frame == 'world':
+                state = pybullet.getLinkState(self._body, self._ee_joints[side],
+                                              computeForwardKinematics=True,
+                                              physicsClientId=self._client)
+                rotation = np.array(pybullet.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+                force, torque = rotation @ force, rotation @ torque
+            wrenches[side] = Wrench(force, torque)
+        return wrenches
+
+
+# --- parameters and factory (for arm_sim.config) -----------------------------------------
+PARAMETERS = [
+    Param('dual_arm.rotor_inertia',
+          [float(v) for v in robot_model.motor_table()['rotor_inertia']],
+          'rotor inertia of each joint motor, motor side; the plant adds '
+          'motor.gear_ratio^2 times it to the joint inertia (plant_type dual_arm)',
+          'kg*m^2', low=0.0),
+    Param('dual_arm.urdf', '', 'URDF of the dual arm; empty for the shipped '
+          'urdf/dual_arm.urdf (plant_type dual_arm)'),
+]
+
+
+def build_dual_arm_plant(values, joint_names, period_ns):
+    """Build the dual-arm plant from validated arm_sim parameters.
+
+    Uses ``motor.*``, ``substeps``, ``initial_position``, ``initial_velocity``,
+    ``initial_current``, ``disturbances`` (channel terms and inertia changes mixed) and, when
+    present, ``dual_arm.rotor_inertia`` and ``dual_arm.urdf``.
+
+    Raises
+    ------
+    ArmSimError
+        When the joint names are not the robot's, or for a bad term or array.
+    """
+    n = len(JOINT_NAMES)
+    if tuple(joint_names) != JOINT_NAMES:
+        raise ArmSimError('plant_type dual_arm needs joint_names = [' + ', '.join(JOINT_NAMES)
+                          + f'], got {list(joint_names)}')
+    model = MotorJointModel.from_parameters(values, 'motor', n)
+    channels, inertia = split_disturbance_specs(values['disturbances'])
+    disturbances = DisturbanceSet(joint_names, channels)
+    defaults = {param.name: param.default for param in PARAMETERS}
+    rotor = per_joint(values.get('dual_arm.rotor_inertia', defaults['dual_arm.rotor_inertia']),
+                      'dual_arm.rotor_inertia', n)
+    armature = per_joint(values['motor.gear_ratio'], 'motor.gear_ratio', n) ** 2 * rotor
+    state = np.vstack([per_joint(values[key], key, n) for key in
+                       ('initial_position', 'initial_velocity', 'initial_current')])
+    return DualArmPlant(model, disturbances, state, period_ns, substeps=values['substeps'],
+                        armature=armature, inertia_changes=inertia,
+                        urdf_path=values.get('dual_arm.urdf') or None)
