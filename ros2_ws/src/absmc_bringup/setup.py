@@ -32,6 +32,7 @@ setup(
         'console_scripts': [
             'offline = absmc_bringup.offline:main',
             'recorder = absmc_bringup.recorder_node:main',
+            'prepare = absmc_bringup.prepare:main',
         ],
     },
 )

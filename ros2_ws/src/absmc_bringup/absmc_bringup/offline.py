@@ -21,12 +21,12 @@ import sys
 import numpy as np
 
 from absmc_analysis.metrics import compute_metrics, METRIC_UNITS, Trace
+from absmc_bringup.errors import BringupError
+from absmc_bringup.scenario import Scenario
 from absmc_common import graph
 from absmc_common.errors import AbsmcError
 from absmc_common.timing import ns_to_s
 from absmc_controller.controllers import build_controller, CONTROLLER_TYPES
-from absmc_bringup.errors import BringupError
-from absmc_bringup.scenario import Scenario
 import arm_sim.config
 from ndo_observer.observer import build_observer
 from trajectory_gen.trajectories import build_trajectory

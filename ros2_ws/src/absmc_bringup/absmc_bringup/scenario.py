@@ -11,11 +11,11 @@ from pathlib import Path
 
 import yaml
 
+from absmc_bringup.errors import BringupError
 from absmc_common import graph
 from absmc_common.parameters import Param, ParameterError, read_parameter_file
 from absmc_common.parameters import to_parameter_file, validate
 from absmc_common.timing import period_to_ns
-from absmc_bringup.errors import BringupError
 import absmc_controller.controllers
 import arm_sim.config
 import ndo_observer.observer

@@ -4,6 +4,7 @@ import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.task import Future
 
 from absmc_common.errors import AbsmcError
 
@@ -32,12 +33,13 @@ def run_node(node_class, args=None):
         node = node_class()
         executor = make_executor()
         executor.add_node(node)
-        finished = getattr(node, 'finished', None)
-        if finished is not None:
-            executor.spin_until_future_complete(finished)
+        finished = getattr(node, 'finished', None) or Future()
+        # Short spins: the EventsExecutor does not wake up on shutdown by itself, so a
+        # SIGINT or SIGTERM (which shut the context down) is noticed within 0.2 s.
+        while rclpy.ok() and not finished.done():
+            executor.spin_until_future_complete(finished, timeout_sec=0.2)
+        if finished.done():
             code = finished.result() or 0
-        else:
-            executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except AbsmcError as error:

@@ -21,6 +21,7 @@ from absmc_common.sync import SampleAligner
 from absmc_common.timing import period_to_ns
 from ndo_observer.observer import build_observer, PARAMETERS
 
+
 class NdoNode(Node):
     """Nonlinear disturbance observer on channels 2 and 3 of every joint."""
 

@@ -15,7 +15,7 @@ phi2 = a*i - b*dq + c*sin(q); channel 3 observes x3 = i with phi3 = f(x) + g*u.
 
 import numpy as np
 
-from absmc_common.motor_model import MotorJointModel, motor_parameters
+from absmc_common.motor_model import motor_parameters, MotorJointModel
 from absmc_common.parameters import Param, per_joint
 from ndo_observer.errors import NdoError
 

@@ -1,0 +1,70 @@
+"""Validate a scenario and write the parameter file one graph run uses.
+
+``scripts/run_experiment.sh`` calls it before starting any node, so a bad scenario is
+refused with one line before anything runs, and the run directory keeps the exact,
+complete parameters every node received (``params.yaml``)::
+
+    ros2 run absmc_bringup prepare --scenario paper_sim --controller pid_rc \\
+        --mode lockstep --out results/run1
+
+It prints ``key=value`` lines (duration, evaluation start, controller) for the script.
+"""
+
+import argparse
+from pathlib import Path
+import sys
+
+from absmc_bringup.scenario import Scenario
+from absmc_common import graph
+from absmc_common.errors import AbsmcError
+from absmc_controller.controllers import CONTROLLER_TYPES
+
+
+def prepare(scenario_name, out_dir, controller=None, mode=None, wait_for_subscribers=None):
+    """Validate the scenario with overrides and write ``out_dir/params.yaml``.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario with the overrides applied.
+    """
+    overrides = {}
+    if controller:
+        overrides[graph.NODE_CONTROLLER] = {'controller_type': controller}
+    if mode:
+        overrides['/**'] = {'mode': mode}
+    if wait_for_subscribers is not None:
+        overrides[graph.NODE_ARM_SIM] = {'wait_for_subscribers': wait_for_subscribers}
+    scenario = Scenario.load(scenario_name).with_overrides(overrides)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    scenario.write_parameter_file(out / 'params.yaml')
+    return scenario
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog='prepare', description=__doc__.splitlines()[0])
+    parser.add_argument('--scenario', required=True, help='built-in scenario name or a path')
+    parser.add_argument('--controller', choices=CONTROLLER_TYPES)
+    parser.add_argument('--mode', choices=('lockstep', 'realtime'))
+    parser.add_argument('--wait-for-subscribers', type=int, default=None,
+                        help='/joint_states subscribers arm_sim waits for before sample 0')
+    parser.add_argument('--out', required=True, help='run directory')
+    args = parser.parse_args(argv)
+    try:
+        scenario = prepare(args.scenario, args.out, args.controller, args.mode,
+                           args.wait_for_subscribers)
+    except AbsmcError as error:
+        print(f'prepare: error: {error}', file=sys.stderr)
+        return 2
+    print(f'scenario={scenario.name}')
+    print(f'controller={scenario.controller_type}')
+    print(f'mode={scenario.nodes[graph.NODE_ARM_SIM]["mode"]}')
+    print(f'duration={scenario.duration}')
+    print(f'evaluation_start={scenario.experiment["evaluation_start"]}')
+    print(f'params={Path(args.out) / "params.yaml"}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
