@@ -8,14 +8,17 @@ from arm_sim.disturbances import DisturbanceSet
 from arm_sim.errors import ArmSimError
 from arm_sim.plant import AnalyticJointPlant
 
-PLANT_TYPES = ('analytic',)
+# 'pybullet_single_link': eq. (1) with the mechanics integrated by PyBullet
+# (arm_sim.pybullet_plant), same parameters and interface as 'analytic'.
+PLANT_TYPES = ('analytic', 'pybullet_single_link')
 
 PARAMETERS = (
     [
         Param('plant_type', 'analytic', 'plant model', choices=PLANT_TYPES),
         Param('duration', 20.0, 'simulated time of the run; 0 runs until stopped', 's',
               low=0.0),
-        Param('substeps', 4, 'RK4 integration steps per sample', '', low=1, high=1000),
+        Param('substeps', 4, 'integration steps per sample: RK4 steps (analytic) or physics '
+              'steps (pybullet_single_link)', '', low=1, high=1000),
         Param('initial_position', [0.0], 'joint positions at t = 0, per joint', 'rad'),
         Param('initial_velocity', [0.0], 'joint velocities at t = 0, per joint', 'rad/s'),
         Param('initial_current', [0.0], 'motor currents at t = 0, per joint', 'A'),
@@ -49,11 +52,18 @@ def build_plant(values, joint_names, period_ns):
         For an unknown plant, a bad disturbance term or inconsistent arrays.
     """
     n = len(joint_names)
-    if values['plant_type'] != 'analytic':
-        raise ArmSimError(f'unknown plant_type {values["plant_type"]!r}; expected one of: '
+    plant_type = values['plant_type']
+    if plant_type not in PLANT_TYPES:
+        raise ArmSimError(f'unknown plant_type {plant_type!r}; expected one of: '
                           + ', '.join(PLANT_TYPES))
     model = MotorJointModel.from_parameters(values, 'motor', n)
     disturbances = DisturbanceSet(joint_names, values['disturbances'])
-    return AnalyticJointPlant(model, disturbances, initial_state(values, n), period_ns,
-                              substeps=values['substeps'],
-                              inertia=per_joint(values['motor.Mt'], 'motor.Mt', n))
+    if plant_type == 'pybullet_single_link':
+        # Imported here: only this plant needs pybullet.
+        from arm_sim.pybullet_plant import PyBulletSingleLinkPlant
+        plant_class = PyBulletSingleLinkPlant
+    else:
+        plant_class = AnalyticJointPlant
+    return plant_class(model, disturbances, initial_state(values, n), period_ns,
+                       substeps=values['substeps'],
+                       inertia=per_joint(values['motor.Mt'], 'motor.Mt', n))
