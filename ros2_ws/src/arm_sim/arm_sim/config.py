@@ -2,15 +2,17 @@
 
 import numpy as np
 
-from absmc_common.motor_model import MotorJointModel, motor_parameters
+from absmc_common.motor_model import motor_parameters, MotorJointModel
 from absmc_common.parameters import Param, per_joint
+from arm_sim import robot_model
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.errors import ArmSimError
 from arm_sim.plant import AnalyticJointPlant
 
 # 'pybullet_single_link': eq. (1) with the mechanics integrated by PyBullet
 # (arm_sim.pybullet_plant), same parameters and interface as 'analytic'.
-PLANT_TYPES = ('analytic', 'pybullet_single_link')
+# 'dual_arm': the 14-joint humanoid arms (arm_sim.dual_arm_plant, docs/robot.md).
+PLANT_TYPES = ('analytic', 'pybullet_single_link', 'dual_arm')
 
 PARAMETERS = (
     [
@@ -34,6 +36,15 @@ PARAMETERS = (
               low=0.01),
     ]
     + motor_parameters('motor')
+    + [
+        Param('dual_arm.rotor_inertia',
+              [float(v) for v in robot_model.motor_table()['rotor_inertia']],
+              'rotor inertia of each joint motor, motor side; the plant adds '
+              'motor.gear_ratio^2 times it to the joint inertia (plant_type dual_arm)',
+              'kg*m^2', low=0.0),
+        Param('dual_arm.urdf', '', 'URDF of the dual arm; empty for the shipped '
+              'urdf/dual_arm.urdf (plant_type dual_arm)'),
+    ]
 )
 
 
@@ -56,6 +67,10 @@ def build_plant(values, joint_names, period_ns):
     if plant_type not in PLANT_TYPES:
         raise ArmSimError(f'unknown plant_type {plant_type!r}; expected one of: '
                           + ', '.join(PLANT_TYPES))
+    if plant_type == 'dual_arm':
+        # Imported here: only the multibody plants need pybullet.
+        from arm_sim.dual_arm_plant import build_dual_arm_plant
+        return build_dual_arm_plant(values, joint_names, period_ns)
     model = MotorJointModel.from_parameters(values, 'motor', n)
     disturbances = DisturbanceSet(joint_names, values['disturbances'])
     if plant_type == 'pybullet_single_link':

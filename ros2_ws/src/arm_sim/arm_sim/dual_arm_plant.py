@@ -793,18 +793,7 @@ class DualArmPlant:
         return wrenches
 
 
-# --- parameters and factory (for arm_sim.config) -----------------------------------------
-PARAMETERS = [
-    Param('dual_arm.rotor_inertia',
-          [float(v) for v in robot_model.motor_table()['rotor_inertia']],
-          'rotor inertia of each joint motor, motor side; the plant adds '
-          'motor.gear_ratio^2 times it to the joint inertia (plant_type dual_arm)',
-          'kg*m^2', low=0.0),
-    Param('dual_arm.urdf', '', 'URDF of the dual arm; empty for the shipped '
-          'urdf/dual_arm.urdf (plant_type dual_arm)'),
-]
-
-
+# --- factory (for arm_sim.config) ----------------------------------------------------
 def build_dual_arm_plant(values, joint_names, period_ns):
     """Build the dual-arm plant from validated arm_sim parameters.
 
@@ -824,12 +813,10 @@ def build_dual_arm_plant(values, joint_names, period_ns):
     model = MotorJointModel.from_parameters(values, 'motor', n)
     channels, inertia = split_disturbance_specs(values['disturbances'])
     disturbances = DisturbanceSet(joint_names, channels)
-    defaults = {param.name: param.default for param in PARAMETERS}
-    rotor = per_joint(values.get('dual_arm.rotor_inertia', defaults['dual_arm.rotor_inertia']),
-                      'dual_arm.rotor_inertia', n)
+    rotor = per_joint(values['dual_arm.rotor_inertia'], 'dual_arm.rotor_inertia', n)
     armature = per_joint(values['motor.gear_ratio'], 'motor.gear_ratio', n) ** 2 * rotor
     state = np.vstack([per_joint(values[key], key, n) for key in
                        ('initial_position', 'initial_velocity', 'initial_current')])
     return DualArmPlant(model, disturbances, state, period_ns, substeps=values['substeps'],
                         armature=armature, inertia_changes=inertia,
-                        urdf_path=values.get('dual_arm.urdf') or None)
+                        urdf_path=values['dual_arm.urdf'] or None)

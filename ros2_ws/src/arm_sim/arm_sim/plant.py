@@ -4,6 +4,8 @@ The command is held over each sample (zero-order hold); the disturbances are eva
 every RK4 stage, so time-varying disturbances are integrated, not sampled.
 """
 
+import math
+
 import numpy as np
 
 from absmc_common.timing import ns_to_s
@@ -76,15 +78,17 @@ class AnalyticJointPlant:
         d3 = self.disturbances.evaluate('d3', t)
         return np.vstack((self.d2_total(t), -d3 / self.model.inductance))
 
-    def _derivative(self, state, u, t):
-        m = self.model
-        q, dq, i = state
-        d3 = self.disturbances.evaluate('d3', t)
-        return np.vstack((
-            dq,
-            m.a * i - m.b * dq + m.c * np.sin(q) + self.d2_total(t),
-            m.f(dq, i) + m.g * (u - d3),
-        ))
+    def _stage_disturbances(self, t0, h):
+        """d2_total (rad/s²) and d3 (V) at the 2*substeps + 1 RK4 stage times, (m, n) each."""
+        times = [t0 + 0.5 * h * s for s in range(2 * self.substeps + 1)]
+        n = self.joint_count
+        d2 = ([self.d2_total(t) for t in times]
+              if self.disturbances.has('d2') or self.disturbances.has('torque') else None)
+        d3 = [self.disturbances.evaluate('d3', t) for t in times] \
+            if self.disturbances.has('d3') else None
+        zeros = [0.0] * len(times)
+        return ([[row[j] for row in d2] if d2 is not None else zeros for j in range(n)],
+                [[row[j] for row in d3] if d3 is not None else zeros for j in range(n)])
 
     def step(self, command):
         """Apply the voltage command over one sample and advance to the next sample.
@@ -105,14 +109,33 @@ class AnalyticJointPlant:
             raise ArmSimError(
                 f'command: expected {self.joint_count} finite voltages, got {command!r}')
         h = self.period_ns * 1e-9 / self.substeps
-        t0 = ns_to_s(self.time_ns)
-        x = self.state
-        for sub in range(self.substeps):
-            t = t0 + sub * h
-            k1 = self._derivative(x, u, t)
-            k2 = self._derivative(x + 0.5 * h * k1, u, t + 0.5 * h)
-            k3 = self._derivative(x + 0.5 * h * k2, u, t + 0.5 * h)
-            k4 = self._derivative(x + h * k3, u, t + h)
-            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        self.state = x
+        d2_stages, d3_stages = self._stage_disturbances(ns_to_s(self.time_ns), h)
+        m = self.model
+        state = self.state.copy()
+        # Joints are decoupled: RK4 on plain floats per joint is ~15x faster than on arrays.
+        for j in range(self.joint_count):
+            a, b, c, g = float(m.a[j]), float(m.b[j]), float(m.c[j]), float(m.g[j])
+            r_l, kb_l = float(m.r_over_l[j]), float(m.kb_over_l[j])
+            uj = float(u[j])
+            d2, d3 = d2_stages[j], d3_stages[j]
+            q, dq, i = float(state[0, j]), float(state[1, j]), float(state[2, j])
+            for sub in range(self.substeps):
+                k = 2 * sub
+                # Stage 1 at t, stages 2 and 3 at t + h/2, stage 4 at t + h.
+                q1, w1 = dq, a * i - b * dq + c * math.sin(q) + d2[k]
+                i1 = -r_l * i - kb_l * dq + g * (uj - d3[k])
+                qa, wa, ia = q + 0.5 * h * q1, dq + 0.5 * h * w1, i + 0.5 * h * i1
+                q2, w2 = wa, a * ia - b * wa + c * math.sin(qa) + d2[k + 1]
+                i2 = -r_l * ia - kb_l * wa + g * (uj - d3[k + 1])
+                qb, wb, ib = q + 0.5 * h * q2, dq + 0.5 * h * w2, i + 0.5 * h * i2
+                q3, w3 = wb, a * ib - b * wb + c * math.sin(qb) + d2[k + 1]
+                i3 = -r_l * ib - kb_l * wb + g * (uj - d3[k + 1])
+                qc, wc, ic = q + h * q3, dq + h * w3, i + h * i3
+                q4, w4 = wc, a * ic - b * wc + c * math.sin(qc) + d2[k + 2]
+                i4 = -r_l * ic - kb_l * wc + g * (uj - d3[k + 2])
+                q += (h / 6.0) * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
+                dq += (h / 6.0) * (w1 + 2.0 * w2 + 2.0 * w3 + w4)
+                i += (h / 6.0) * (i1 + 2.0 * i2 + 2.0 * i3 + i4)
+            state[0, j], state[1, j], state[2, j] = q, dq, i
+        self.state = state
         self.step_index += 1

@@ -369,7 +369,7 @@ def test_factory_builds_the_plant_from_parameters():
         'disturbances': ['left_joint_1 d3 constant value=1.0',
                          'left_link_1 inertia add=1.0 start=1.0 end=3.0'],
     })
-    specs = [p for p in arm_sim.config.PARAMETERS if p.name != 'plant_type'] + dap.PARAMETERS
+    specs = arm_sim.config.PARAMETERS
     checked = validate(specs, values)
     with dap.build_dual_arm_plant(checked, names, PERIOD_NS) as plant:
         assert len(plant.inertia_changes) == 1
