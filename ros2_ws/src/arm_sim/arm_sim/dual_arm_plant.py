@@ -71,7 +71,7 @@ import numpy as np
 import pybullet
 
 from absmc_common.motor_model import MotorJointModel
-from absmc_common.parameters import Param, per_joint
+from absmc_common.parameters import per_joint
 from absmc_common.timing import ns_to_s
 from arm_sim import robot_model
 from arm_sim.disturbances import DisturbanceSet
