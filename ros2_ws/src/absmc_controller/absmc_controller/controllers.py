@@ -15,7 +15,7 @@ Names:
 - ``pid_rc``: PID with series plug-in repetitive control.
 """
 
-from absmc_common.motor_model import MotorJointModel, motor_parameters
+from absmc_common.motor_model import motor_parameters, MotorJointModel
 from absmc_common.parameters import Param, per_joint
 from absmc_controller.backstepping import AdaptiveGain, BacksteppingSlidingMode
 from absmc_controller.errors import ControllerError
@@ -62,12 +62,16 @@ def _backstepping_parameters(prefix, k, mu2, xi2, delta3, xi3, adaptive):
     return params
 
 
-# Defaults are the reference gains of spec section 6.
+# Defaults are the reference gains of spec section 6, except: absmc_no_ndo's xi3 (3 A, the
+# smallest boundary layer that does not chatter at 1 kHz with Delta3 = 4500 A/s, with a 25 %
+# margin) and pid_rc's repetitive shape (phase lead 26 samples with the 41-tap Q, the lead
+# that makes the learning converge with the section-6 PID gains on the Table I joint).
+# docs/pid_rc_tuning.md: how both were found, and the tuned paper_sim values.
 PARAMETERS = (
     [Param('controller_type', 'absmc', 'which controller runs', choices=CONTROLLER_TYPES)]
     + motor_parameters('model')
     + _backstepping_parameters('absmc', (50.0, 50.0, 150.0), 0.0, 0.5, 6.0, 0.05, True)
-    + _backstepping_parameters('absmc_no_ndo', (50.0, 50.0, 150.0), 0.0, 0.5, 4500.0, 0.05,
+    + _backstepping_parameters('absmc_no_ndo', (50.0, 50.0, 150.0), 0.0, 0.5, 4500.0, 3.0,
                                False)
     + _backstepping_parameters('smc_sign', (50.0, 50.0, 150.0), 0.0, None, 4500.0, None,
                                False)
@@ -79,10 +83,18 @@ PARAMETERS = (
         Param('pid_rc.period', 6.283185307179586,
               'repetitive period T (the reference period); 0 disables repetitive control',
               's', low=0.0),
-        Param('pid_rc.learning_gain', 1.0, 'repetitive learning gain kr', '', low=0.0),
-        Param('pid_rc.phase_lead', 10, 'repetitive phase lead m', 'samples', low=0),
+        Param('pid_rc.learning_gain', 1.0, 'repetitive learning gain kr, < 2; 0 disables '
+              'repetitive control', '', low=0.0, high=2.0),
+        Param('pid_rc.phase_lead', 26, 'repetitive phase lead m', 'samples', low=0),
         Param('pid_rc.filter_half_width', 20, 'Q filter half width (taps = 2*w + 1)',
               'samples', low=0),
+        Param('pid_rc.learning_start', 0.0,
+              'time after start from which the repetitive memory learns the error (the '
+              'start transient is not learned); 0 learns from the first sample', 's',
+              low=0.0),
+        Param('pid_rc.learning_ramp', 0.0,
+              'raised-cosine fade-in of the learned error after learning_start; 0 is a step',
+              's', low=0.0),
     ]
 )
 
@@ -120,7 +132,9 @@ def build_controller(values, joint_count, sample_period, controller_type=None):
             sample_period, period=values['pid_rc.period'],
             learning_gain=values['pid_rc.learning_gain'],
             phase_lead=values['pid_rc.phase_lead'],
-            filter_half_width=values['pid_rc.filter_half_width'], joint_count=joint_count)
+            filter_half_width=values['pid_rc.filter_half_width'], joint_count=joint_count,
+            learning_start=values['pid_rc.learning_start'],
+            learning_ramp=values['pid_rc.learning_ramp'])
 
     model = MotorJointModel.from_parameters(values, 'model', joint_count)
     gains = {key: joint_values(f'{name}.{key}') for key in ('k1', 'k2', 'k3', 'mu2', 'delta3')}
