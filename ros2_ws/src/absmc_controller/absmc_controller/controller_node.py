@@ -27,8 +27,8 @@ from absmc_controller.controllers import build_controller, PARAMETERS
 class ControllerNode(Node):
     """One controller for all joints, stepped once per sample."""
 
-    def __init__(self):
-        super().__init__('absmc_controller')
+    def __init__(self, **kwargs):
+        super().__init__('absmc_controller', **kwargs)
         values = declare_parameters(self, graph.COMMON_PARAMETERS + PARAMETERS)
         self.joint_names = values['joint_names']
         n = self.joint_count = len(self.joint_names)

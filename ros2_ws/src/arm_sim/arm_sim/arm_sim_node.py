@@ -36,8 +36,8 @@ LOOP_STATISTICS_LABELS = (
 class ArmSimNode(Node):
     """The simulated arm: joint states, motor states, true disturbances and /clock."""
 
-    def __init__(self):
-        super().__init__('arm_sim')
+    def __init__(self, **kwargs):
+        super().__init__('arm_sim', **kwargs)
         values = declare_parameters(self, graph.COMMON_PARAMETERS + PARAMETERS)
         self.joint_names = values['joint_names']
         self.joint_count = len(self.joint_names)

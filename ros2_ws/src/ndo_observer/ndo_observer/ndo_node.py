@@ -25,8 +25,8 @@ from ndo_observer.observer import build_observer, PARAMETERS
 class NdoNode(Node):
     """Nonlinear disturbance observer on channels 2 and 3 of every joint."""
 
-    def __init__(self):
-        super().__init__('ndo_observer')
+    def __init__(self, **kwargs):
+        super().__init__('ndo_observer', **kwargs)
         values = declare_parameters(self, graph.COMMON_PARAMETERS + PARAMETERS)
         self.joint_names = values['joint_names']
         n = len(self.joint_names)

@@ -20,8 +20,8 @@ from trajectory_gen.trajectories import build_trajectory, PARAMETERS
 class TrajectoryNode(Node):
     """Publishes /reference (derivative x 4, joint x n) at each sample time."""
 
-    def __init__(self):
-        super().__init__('trajectory_gen')
+    def __init__(self, **kwargs):
+        super().__init__('trajectory_gen', **kwargs)
         values = declare_parameters(self, graph.COMMON_PARAMETERS + PARAMETERS)
         n = len(values['joint_names'])
         self.trajectory = build_trajectory(values, n)

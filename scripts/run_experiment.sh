@@ -1,0 +1,152 @@
+#!/usr/bin/env bash
+# Run one scenario through the node graph, record it, and compute its metrics from the bag.
+#
+#   scripts/run_experiment.sh SCENARIO [--controller C] [--mode lockstep|realtime]
+#                             [--out DIR] [--no-record]
+#
+# Every node is started with `ros2 run ... --ros-args --params-file DIR/params.yaml`.
+# Ctrl-C, or any node exiting early, stops the whole graph (no orphans), closes the bag and
+# exits non-zero with the reason. Results: DIR/bag (rosbag2, MCAP), DIR/metrics.json,
+# DIR/params.yaml, DIR/logs/*.log.
+set -euo pipefail
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+usage() {
+  sed -n '2,9p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+}
+
+scenario=''
+controller=''
+mode=''
+out=''
+record=1
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --controller) controller=${2:?--controller needs a value}; shift 2 ;;
+    --mode) mode=${2:?--mode needs a value}; shift 2 ;;
+    --out) out=${2:?--out needs a value}; shift 2 ;;
+    --no-record) record=0; shift ;;
+    -h|--help) usage; exit 0 ;;
+    -*) echo "run_experiment: unknown option $1" >&2; usage >&2; exit 2 ;;
+    *)
+      if [ -n "$scenario" ]; then
+        echo "run_experiment: one scenario only, got '$scenario' and '$1'" >&2; exit 2
+      fi
+      scenario=$1; shift ;;
+  esac
+done
+if [ -z "$scenario" ]; then
+  usage >&2
+  exit 2
+fi
+
+if [ ! -f "$root/ros2_ws/install/setup.bash" ] || [ ! -x "$root/.venv/bin/python" ]; then
+  bash "$root/scripts/setup.sh"
+fi
+# shellcheck source=scripts/env.sh
+source "$root/scripts/env.sh"
+
+label="$scenario${controller:+_$controller}${mode:+_$mode}"
+out=${out:-"$root/results/$(basename "${label%.yaml}")"}
+mkdir -p "$out/logs"
+out=$(cd "$out" && pwd)
+if [ -e "$out/bag" ]; then
+  echo "run_experiment: $out/bag exists already; choose another --out or remove it" >&2
+  exit 2
+fi
+
+# arm_sim waits for the observer and the controller (and the recorder) before sample 0.
+subscribers=$((2 + record))
+prepare_args=(--scenario "$scenario" --out "$out" --wait-for-subscribers "$subscribers")
+[ -n "$controller" ] && prepare_args+=(--controller "$controller")
+[ -n "$mode" ] && prepare_args+=(--mode "$mode")
+if ! info=$(ros2 run absmc_bringup prepare "${prepare_args[@]}"); then
+  exit 2
+fi
+value() { printf '%s\n' "$info" | sed -n "s/^$1=//p"; }
+params=$(value params)
+duration=$(value duration)
+echo "run_experiment: $(value scenario) with $(value controller), $(value mode), ${duration} s"
+echo "run_experiment: results in $out"
+
+declare -A pids=()
+start() {  # name package executable [extra ROS arguments...]
+  local name=$1 package=$2 executable=$3
+  shift 3
+  ros2 run "$package" "$executable" --ros-args --params-file "$params" "$@" \
+    > "$out/logs/$name.log" 2>&1 &
+  pids[$name]=$!
+}
+
+stop_all() {
+  local name
+  for name in "${!pids[@]}"; do
+    kill -INT "${pids[$name]}" 2> /dev/null || true
+  done
+  local deadline=$((SECONDS + 10))
+  for name in "${!pids[@]}"; do
+    while kill -0 "${pids[$name]}" 2> /dev/null && [ $SECONDS -lt $deadline ]; do
+      sleep 0.1
+    done
+    if kill -0 "${pids[$name]}" 2> /dev/null; then
+      echo "run_experiment: $name did not stop on SIGINT; killing it" >&2
+      kill -KILL "${pids[$name]}" 2> /dev/null || true
+    fi
+    wait "${pids[$name]}" 2> /dev/null || true
+  done
+  pids=()
+}
+
+fail() {
+  echo "run_experiment: error: $*" >&2
+  stop_all
+  echo "run_experiment: logs in $out/logs" >&2
+  exit 1
+}
+
+trap 'echo "run_experiment: interrupted" >&2; stop_all; exit 130' INT TERM
+
+if [ "$record" = 1 ]; then
+  start recorder absmc_bringup recorder -p "output:=$out/bag"
+fi
+start ndo_observer ndo_observer ndo_node
+start trajectory_gen trajectory_gen trajectory_node
+start absmc_controller absmc_controller controller_node
+start arm_sim arm_sim arm_sim_node
+
+# The run ends when arm_sim has simulated the duration and exits; any other exit is fatal.
+while kill -0 "${pids[arm_sim]}" 2> /dev/null; do
+  for name in "${!pids[@]}"; do
+    [ "$name" = arm_sim ] && continue
+    if ! kill -0 "${pids[$name]}" 2> /dev/null; then
+      code=0
+      wait "${pids[$name]}" || code=$?
+      unset "pids[$name]"
+      fail "$name exited early with code $code (see $out/logs/$name.log)"
+    fi
+  done
+  sleep 0.2
+done
+code=0
+wait "${pids[arm_sim]}" || code=$?
+unset 'pids[arm_sim]'
+if [ "$code" != 0 ]; then
+  fail "arm_sim exited with code $code (see $out/logs/arm_sim.log)"
+fi
+
+if [ "$record" = 1 ]; then
+  # Everything is published; let the recorder write what is still queued, then close it.
+  recorder_pid=${pids[recorder]}
+  unset 'pids[recorder]'
+  stop_all
+  pids[recorder]=$recorder_pid
+  sleep 1
+  stop_all
+  ros2 run absmc_analysis bag_metrics "$out/bag" --scenario "$scenario" \
+    ${controller:+--controller "$controller"} --out "$out/metrics.json" \
+    || fail "metrics from the bag failed"
+  echo "run_experiment: bag $out/bag, metrics $out/metrics.json"
+else
+  stop_all
+fi
+trap - INT TERM

@@ -1,0 +1,81 @@
+"""Helpers for the tests that run the node graph: domain isolation, in-process graphs."""
+
+import os
+
+import numpy as np
+
+
+def isolate_ros_domain():
+    """Give this test process a DDS domain of its own, so concurrent runs never cross-talk.
+
+    Fast DDS allows domain ids 0..232 on Linux; 100..199 stays clear of the default 0 and of
+    the 42 that scripts/env.sh sets for interactive use.
+    """
+    os.environ['ROS_DOMAIN_ID'] = str(100 + os.getpid() % 100)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    return int(os.environ['ROS_DOMAIN_ID'])
+
+
+class Collector:
+    """Subscribes to the graph's per-sample topics and keeps every message's data."""
+
+    def __init__(self, node):
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
+
+        from absmc_common import graph
+        from absmc_common.ros_messages import GRAPH_QOS, stamp_to_ns
+
+        self.stamps = []
+        self.positions = []
+        self.commands = []
+        self.references = []
+        self._stamp_to_ns = stamp_to_ns
+
+        def on_joints(message):
+            self.stamps.append(stamp_to_ns(message.header.stamp))
+            self.positions.append(np.array(message.position))
+
+        node.create_subscription(JointState, graph.TOPIC_JOINT_STATES, on_joints, GRAPH_QOS)
+        node.create_subscription(Float64MultiArray, graph.TOPIC_COMMANDS,
+                                 lambda m: self.commands.append(np.array(m.data)), GRAPH_QOS)
+        node.create_subscription(Float64MultiArray, graph.TOPIC_REFERENCE,
+                                 lambda m: self.references.append(np.array(m.data)), GRAPH_QOS)
+
+
+def run_in_process(params_file, timeout_s=120.0):
+    """Spin the four nodes and a collector in one EventsExecutor until arm_sim finishes.
+
+    Returns
+    -------
+    tuple
+        (collector, arm_sim node, controller node, arm_sim's exit code).
+    """
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+
+    from absmc_controller.controller_node import ControllerNode
+    from arm_sim.arm_sim_node import ArmSimNode
+    from ndo_observer.ndo_node import NdoNode
+    from trajectory_gen.trajectory_node import TrajectoryNode
+
+    context = rclpy.Context()
+    rclpy.init(args=['--ros-args', '--params-file', str(params_file)], context=context)
+    try:
+        nodes = []
+        for node_class in (NdoNode, TrajectoryNode, ControllerNode):
+            nodes.append(node_class(context=context))
+        probe = rclpy.create_node('test_collector', context=context)
+        collector = Collector(probe)
+        arm = ArmSimNode(context=context)
+        executor = EventsExecutor(context=context)
+        for node in nodes + [probe, arm]:
+            executor.add_node(node)
+        executor.spin_until_future_complete(arm.finished, timeout_sec=timeout_s)
+        code = arm.finished.result() if arm.finished.done() else None
+        controller = nodes[2]
+        for node in nodes + [probe, arm]:
+            node.destroy_node()
+        return collector, arm, controller, code
+    finally:
+        rclpy.try_shutdown(context=context)

@@ -1,0 +1,94 @@
+"""The node graph in one process: all nodes in one EventsExecutor, spun by the test.
+
+Lockstep runs must track paper_sim as the offline runner does, and equal it sample by
+sample; bad commands sent to a running plant are rejected, counted and never applied.
+"""
+
+import numpy as np
+import pytest
+
+from absmc_bringup import offline
+from absmc_bringup.prepare import prepare
+from absmc_controller.controllers import CONTROLLER_TYPES
+from graph_helpers import isolate_ros_domain, run_in_process
+
+isolate_ros_domain()
+
+
+def _graph_run(tmp_path, controller, duration):
+    scenario = prepare('paper_sim', tmp_path, controller=controller)
+    scenario = scenario.with_overrides({'arm_sim': {'duration': duration}})
+    params = scenario.write_parameter_file(tmp_path / 'params.yaml')
+    collector, arm, node, code = run_in_process(params)
+    assert code == 0, 'arm_sim did not finish the run'
+    return scenario, collector, arm, node
+
+
+def test_lockstep_graph_tracks_paper_sim(tmp_path):
+    scenario, collector, arm, _ = _graph_run(tmp_path, 'absmc', 20.0)
+    stamps = np.array(collector.stamps)
+    assert stamps.size == 20000
+    assert np.all(np.diff(stamps) == 1_000_000), 'stamps must advance by exactly 1 ms'
+    t = stamps * 1e-9
+    q = np.array(collector.positions)[:, 0]
+    error = q - np.sin(t)
+    window = t >= 5.0
+    assert np.max(np.abs(error[window])) <= 5e-4
+    assert len(collector.commands) == 20000
+    assert arm.rejected_commands == 0
+
+
+@pytest.mark.parametrize('controller', CONTROLLER_TYPES)
+def test_lockstep_graph_equals_offline_runner(tmp_path, controller):
+    scenario, collector, _, _ = _graph_run(tmp_path, controller, 3.0)
+    trace = offline.run(scenario)
+    graph_q = np.array(collector.positions)[:, 0]
+    graph_u = np.array(collector.commands)[:, 0]
+    assert graph_q.shape == trace.position[:, 0].shape
+    np.testing.assert_allclose(graph_q, trace.position[:, 0], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(graph_u, trace.command[:, 0], rtol=0, atol=1e-9)
+
+
+def test_running_plant_rejects_bad_commands(tmp_path):
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from std_msgs.msg import Float64MultiArray
+
+    from absmc_common import graph
+    from absmc_common.ros_messages import GRAPH_QOS
+    from arm_sim.arm_sim_node import ArmSimNode
+
+    scenario = prepare('paper_sim', tmp_path)
+    context = rclpy.Context()
+    rclpy.init(args=['--ros-args', '--params-file', str(tmp_path / 'params.yaml')],
+               context=context)
+    try:
+        arm = ArmSimNode(context=context)
+        sender = rclpy.create_node('bad_commander', context=context)
+        publisher = sender.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS, GRAPH_QOS)
+        executor = EventsExecutor(context=context)
+        executor.add_node(arm)
+        executor.add_node(sender)
+
+        def spin_until(condition, timeout=10.0):
+            import time
+            deadline = time.monotonic() + timeout
+            while not condition() and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+            return condition()
+
+        assert spin_until(lambda: arm._started and publisher.get_subscription_count() > 0)
+        state_before = arm.plant.state.copy()
+        bad = [[1.0, 2.0], [], [float('nan')], [float('inf')], [-float('inf')]]
+        for data in bad:
+            publisher.publish(Float64MultiArray(data=data))
+        assert spin_until(lambda: arm.rejected_commands == len(bad))
+        assert arm.plant.step_index == 0, 'a rejected command must not advance the plant'
+        np.testing.assert_array_equal(arm.plant.state, state_before)
+        publisher.publish(Float64MultiArray(data=[0.5]))
+        assert spin_until(lambda: arm.plant.step_index == 1)
+        np.testing.assert_array_equal(arm.applied, [0.5])
+        assert arm.rejected_commands == len(bad)
+        assert scenario.joint_names == ['joint_1']
+    finally:
+        rclpy.try_shutdown(context=context)
