@@ -1,5 +1,6 @@
 # The paper's simulation example (its Fig. 3): one DC-motor joint with Table I values,
-# y_d = sin t, x0 = (0.5, 0, 0), d2 = 0, d3 = 4 sin t V. Gains of spec section 6.
+# y_d = sin t, x0 = (0.5, 0, 0), d2 = 0, d3 = 4 sin t V. ABSMC and SMC gains of spec section 6;
+# the baselines pid_rc and absmc_no_ndo are tuned as docs/pid_rc_tuning.md describes.
 /**:
   ros__parameters:
     joint_names: [joint_1]
@@ -41,8 +42,14 @@ absmc_controller:
             L: [0.001], gear_ratio: [1.0]}
     absmc: {k1: [50.0], k2: [50.0], k3: [150.0], mu2: [0.0], xi2: [0.5], delta3: [6.0],
             xi3: [0.05], adaptive: false}
+    # No NDO: Delta3 = 4500 A/s dominates |D3| = 4/L = 4000 A/s; xi3 = 3 A is the smallest
+    # boundary layer that does not chatter at 1 kHz (limit Delta3*Ts/(2 - k3*Ts) = 2.43 A,
+    # times 1.25). docs/pid_rc_tuning.md.
     absmc_no_ndo: {k1: [50.0], k2: [50.0], k3: [150.0], mu2: [0.0], xi2: [0.5],
-                   delta3: [4500.0], xi3: [0.05]}
+                   delta3: [4500.0], xi3: [3.0]}
     smc_sign: {k1: [50.0], k2: [50.0], k3: [150.0], mu2: [0.0], delta3: [4500.0]}
-    pid_rc: {kp: [10.0], ki: [20.0], kd: [0.2], period: 6.283185307179586,
-             learning_gain: 1.0, phase_lead: 10, filter_half_width: 20}
+    # PID: max integral action with Ms <= 2 (scripts/tune_pid_rc.py --stage pid); RC: learning
+    # converges at every frequency (sup |Q(1 - kr z^m Tv)| = 0.88), learns from 2 s on.
+    pid_rc: {kp: [7.15], ki: [626.0], kd: [0.498], period: 6.283185307179586,
+             learning_gain: 1.0, phase_lead: 0, filter_half_width: 80, learning_start: 2.0,
+             learning_ramp: 0.5}
