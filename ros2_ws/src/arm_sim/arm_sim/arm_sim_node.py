@@ -199,6 +199,10 @@ class ArmSimNode(Node):
         self._published_ns = time.monotonic_ns()
         if not running or self.plant.step_index % self._stats_period_steps == 0:
             self._publish_statistics()
+        if not running:
+            stats = self.loop_statistics()
+            self.get_logger().info('loop statistics: ' + ', '.join(
+                f'{key} {value:.6g}' for key, value in stats.items()))
 
     def loop_statistics(self):
         """Realtime loop figures since the start, keyed by LOOP_STATISTICS_LABELS."""

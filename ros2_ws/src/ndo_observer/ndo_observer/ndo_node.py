@@ -59,7 +59,8 @@ class NdoNode(Node):
         q = np.frombuffer(joints.position, float)
         dq = np.frombuffer(joints.velocity, float)
         k = round(stamp_to_ns(joints.header.stamp) / self.period_ns)
-        if k == 0:
+        if k == 0 or not self.observer.initialized:
+            # Realtime runs may skip sample 0: the observer starts where it joins.
             self.observer.reset(q, dq, motor[0])
             estimate = self.observer.estimate(dq, motor[0])
         else:

@@ -54,6 +54,11 @@ class NonlinearDisturbanceObserver:
         self._previous = None
 
     @property
+    def initialized(self):
+        """Whether reset() has given the observer its initial state."""
+        return self.z is not None
+
+    @property
     def joint_count(self):
         """Number of joints n."""
         return self.model.joint_count
