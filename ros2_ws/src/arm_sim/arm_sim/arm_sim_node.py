@@ -29,7 +29,7 @@ from arm_sim.config import build_plant, PARAMETERS
 
 TOPIC_LOOP_STATISTICS = '/arm_sim/loop_statistics'
 LOOP_STATISTICS_LABELS = (
-    'samples', 'periods_missed', 'fresh_command_ratio', 'latency_p50_s', 'latency_p99_s',
+    'samples', 'mean_rate_hz', 'periods_missed', 'fresh_command_ratio', 'latency_p50_s', 'latency_p99_s',
     'latency_max_s', 'command_age_max_s', 'watchdog_samples', 'rejected_commands')
 
 
@@ -105,6 +105,7 @@ class ArmSimNode(Node):
                 self.finished.set_result(3)
             return
         self._started = True
+        self._run_start_ns = time.monotonic_ns()
         self._start_timer.cancel()
         self.get_logger().info('graph connected, starting at sample 0')
         self._publish_sample()
@@ -134,8 +135,11 @@ class ArmSimNode(Node):
         self.plant.step(command)
         self.applied = command
         if self.total_steps is not None and self.plant.step_index >= self.total_steps:
+            wall = (time.monotonic_ns() - self._run_start_ns) * 1e-9
+            simulated = self.plant.time_ns * 1e-9
             self.get_logger().info(
-                f'run complete: {self.plant.step_index} samples, '
+                f'run complete: {self.plant.step_index} samples, {simulated:.3f} s simulated '
+                f'in {wall:.3f} s wall (real-time factor {simulated / wall:.3f}), '
                 f'{self.rejected_commands} commands rejected')
             if not self.finished.done():
                 self.finished.set_result(0)
@@ -210,8 +214,10 @@ class ArmSimNode(Node):
         latencies = np.array(self._latencies, dtype=float) * 1e-9
         quantile = (lambda p: float(np.quantile(latencies, p))) if latencies.size else (
             lambda p: float('nan'))
+        wall = (time.monotonic_ns() - self._run_start_ns) * 1e-9
         return {
             'samples': float(samples),
+            'mean_rate_hz': samples / wall if wall > 0 else 0.0,
             'periods_missed': float(self._periods_missed),
             'fresh_command_ratio': self._fresh_count / samples if samples else 0.0,
             'latency_p50_s': quantile(0.5),
