@@ -56,7 +56,14 @@ def test_package_skeleton(name):
     assert cfg['install']['install_scripts'] == '$base/lib/' + name
     assert (root / 'resource' / name).is_file()
     assert (root / name / '__init__.py').is_file()
-    assert _console_scripts(root / 'setup.py') == ENTRY_POINTS[name]
+    scripts = _console_scripts(root / 'setup.py')
+    # The graph's executables are fixed; others may be added, each pointing at a main().
+    assert ENTRY_POINTS[name].items() <= scripts.items()
+    for target in scripts.values():
+        module, function = target.split(':')
+        source = root / (module.replace('.', '/') + '.py')
+        assert source.is_file(), f'{target}: no {source}'
+        assert f'def {function}(' in source.read_text(), f'{target}: no {function}()'
 
 
 @pytest.mark.skipif(not (INSTALL / 'setup.bash').exists(),

@@ -29,8 +29,8 @@ from arm_sim.config import build_plant, PARAMETERS
 
 TOPIC_LOOP_STATISTICS = '/arm_sim/loop_statistics'
 LOOP_STATISTICS_LABELS = (
-    'samples', 'mean_rate_hz', 'periods_missed', 'fresh_command_ratio', 'latency_p50_s', 'latency_p99_s',
-    'latency_max_s', 'command_age_max_s', 'watchdog_samples', 'rejected_commands')
+    'samples', 'mean_rate_hz', 'periods_missed', 'fresh_command_ratio', 'latency_p50_s',
+    'latency_p99_s', 'latency_max_s', 'command_age_max_s', 'watchdog_samples', 'rejected_commands')
 
 
 class ArmSimNode(Node):
