@@ -8,6 +8,8 @@
   <license>Apache-2.0</license>
 
   <exec_depend>absmc_common</exec_depend>
+  <!-- robot_model and urdf/dual_arm.urdf for the Cartesian tasks (PyBullet comes with it) -->
+  <exec_depend>arm_sim</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

@@ -1,17 +1,25 @@
-"""Joint references with three analytic derivatives (ROS-free).
+"""Joint references with three continuous derivatives (ROS-free).
 
 A trajectory maps time t (s) to an array of shape (4, n): rows y_d (rad), y_d' (rad/s),
 y_d'' (rad/s²) and y_d''' (rad/s³), one column per joint. Back-stepping needs all four.
+
+Types: ``sine`` (:class:`SineTrajectory`, any n, analytic) and the dual arm's Cartesian
+tasks ``circle`` and ``box_carry`` (n = 14, :mod:`trajectory_gen.cartesian`: hand paths
+turned into joint references by inverse kinematics at construction; they also offer
+``cartesian_sample(t)``, the hand reference positions (2, 3) in m). PyBullet is imported
+only when a Cartesian trajectory is built.
 """
 
 import numpy as np
 
 from absmc_common.parameters import Param, per_joint
+from trajectory_gen import cartesian
 from trajectory_gen.errors import TrajectoryError
 
-TRAJECTORY_TYPES = ('sine',)
+CARTESIAN_TYPES = tuple(cartesian.BUILDERS)
+TRAJECTORY_TYPES = ('sine',) + CARTESIAN_TYPES
 
-PARAMETERS = [
+SINE_PARAMETERS = [   # the type selector and the joint-space sine
     Param('trajectory_type', 'sine', 'reference generator', choices=TRAJECTORY_TYPES),
     Param('sine.amplitude', [1.0], 'sine amplitude A in y_d = O + A*sin(W*t + P), per joint',
           'rad'),
@@ -19,6 +27,8 @@ PARAMETERS = [
     Param('sine.phase', [0.0], 'sine phase P, per joint', 'rad'),
     Param('sine.offset', [0.0], 'sine offset O, per joint', 'rad'),
 ]
+
+PARAMETERS = SINE_PARAMETERS + cartesian.PARAMETERS
 
 
 class SineTrajectory:
@@ -59,10 +69,27 @@ class SineTrajectory:
 
 
 def build_trajectory(values, joint_count):
-    """Build the trajectory described by validated parameters (see PARAMETERS)."""
+    """Build the trajectory described by validated parameters (see PARAMETERS).
+
+    Parameters
+    ----------
+    values : dict
+        Validated parameters (:func:`absmc_common.parameters.validate` with
+        :data:`PARAMETERS`).
+    joint_count : int
+        Number of joints n; 14 (the dual arm) for ``circle`` and ``box_carry``.
+
+    Raises
+    ------
+    TrajectoryError
+        For an unknown type, inconsistent values, a joint count a Cartesian task cannot
+        drive, or a Cartesian target out of reach (naming the arm, the time and the target).
+    """
     kind = values['trajectory_type']
     if kind == 'sine':
         return SineTrajectory(*(per_joint(values[f'sine.{key}'], f'sine.{key}', joint_count)
                                 for key in ('amplitude', 'omega', 'phase', 'offset')))
+    if kind in CARTESIAN_TYPES:
+        return cartesian.build_cartesian(kind, values, joint_count)
     raise TrajectoryError(f'unknown trajectory_type {kind!r}; expected one of: '
                           + ', '.join(TRAJECTORY_TYPES))
