@@ -21,6 +21,9 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
+            'report = absmc_analysis.report:main',
+            'compare = absmc_analysis.compare:main',
+            'reevaluate = absmc_analysis.reevaluate:main',
         ],
     },
 )

@@ -1,0 +1,314 @@
+"""Comparison of runs: every metric side by side, and overlays (ROS-free).
+
+Usage::
+
+    ros2 run absmc_analysis compare RUN... [--out DIR] [--scenario NAME]
+        [--evaluation-start S] [--controllers TYPE...] [--joints NAME...]
+
+A RUN is a bag (directory or .mcap), a trace .npz or a results directory (metrics.json with
+trace.npz or a bag), read as :func:`absmc_analysis.report.load_run` does. Every run's
+metrics are computed the same way as the report's (full-rate samples, its own evaluation
+window: ``--evaluation-start``, else the scenario's, else the one in the run's
+metrics.json, else 5 s).
+
+Outputs in DIR (default ``comparison``):
+
+- ``comparison.csv``: one row per run, joint (or arm) and metric: ``run, label,
+  controller, scenario, source, window_start, window_end, group, name, metric, unit,
+  value``;
+- ``comparison.md``: the runs, one table per joint (rows metrics, columns runs), per-arm
+  tables for Cartesian runs, and the figures;
+- ``fig3_<joint>.png`` when a ``pid_rc`` and an ``absmc`` run are among the runs: the
+  paper's Fig. 3 layout, (a) PID + RC tracking, (b) ABSMC + NDO tracking, (c), (d) their
+  controller outputs;
+- overlays of all runs per joint: tracking error, controller output and, for the runs
+  with an observer, the D3 estimation error.
+
+Bags do not record the controller type: ``--controllers`` names it per run, in order
+('-' keeps what the run says).
+"""
+
+import argparse
+import csv
+from pathlib import Path
+import sys
+
+from absmc_analysis import plots, report
+from absmc_analysis.errors import AnalysisError
+from absmc_common.errors import AbsmcError
+
+PROG = 'compare'
+
+
+class ComparedRun:
+    """One run of a comparison: what was read, its label and its metrics document."""
+
+    def __init__(self, run, document, label, evaluation_start):
+        self.run = run
+        self.document = document
+        self.label = label
+        self.evaluation_start = evaluation_start
+
+    @property
+    def trace(self):
+        return self.run.trace
+
+    @property
+    def controller(self):
+        return self.document['controller']
+
+
+def load_runs(paths, scenario=None, evaluation_start=None, controllers=None):
+    """Read the runs and compute their metrics.
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+    scenario : str, optional
+        Scenario name or file for every run (windows, controller default).
+    evaluation_start : float, optional
+        Window start in s for every run.
+    controllers : sequence of str, optional
+        Controller type per run, in order; '-' or '' keeps the run's own.
+
+    Returns
+    -------
+    list of ComparedRun
+
+    Raises
+    ------
+    AnalysisError
+        For an unreadable run, or more controller names than runs.
+    """
+    controllers = list(controllers or [])
+    if len(controllers) > len(paths):
+        raise AnalysisError(f'{len(controllers)} controller names for {len(paths)} runs')
+    controllers += [''] * (len(paths) - len(controllers))
+    found = report.scenario_settings(scenario) if scenario else {}
+    compared = []
+    for path, controller in zip(paths, controllers):
+        controller = '' if controller == '-' else controller
+        try:
+            run = report.load_run(path, found.get('name', ''),
+                                  controller or found.get('controller', ''))
+        except AbsmcError as error:
+            raise AnalysisError(f'run {str(path)!r}: {error}') from None
+        if controller:
+            run.trace.controller = controller
+        settings = report.resolve_settings(run, found, evaluation_start)
+        document, _ = report.run_document(run, settings)
+        compared.append(ComparedRun(run, document, '', settings['evaluation_start']))
+    _label(compared)
+    return compared
+
+
+def _label(compared):
+    """Controller labels, made unique with the run's name where they repeat."""
+    base = [plots.controller_label(c.controller) if c.controller else c.run.name
+            for c in compared]
+    for c, label in zip(compared, base):
+        c.label = label if base.count(label) == 1 else f'{label} ({c.run.name})'
+    labels = [c.label for c in compared]
+    for k, c in enumerate(compared):
+        if labels.count(c.label) > 1:
+            c.label = f'{c.label} #{k + 1}'
+
+
+# --- tables --------------------------------------------------------------------------------
+def rows(compared):
+    """The comparison as flat rows (dicts with the CSV columns), in run order."""
+    result = []
+    for c in compared:
+        document = c.document
+        common = {'run': str(c.run.path), 'label': c.label, 'controller': c.controller,
+                  'scenario': document['scenario'], 'source': document['source'],
+                  'window_start': document['window'][0],
+                  'window_end': document['window'][1]}
+        groups = [('joint', document['per_joint'], document['units'])]
+        if document.get('per_arm'):
+            groups.append(('arm', document['per_arm'], document.get('per_arm_units', {})))
+        for group, items, units in groups:
+            for name, metrics in items.items():
+                for metric, value in metrics.items():
+                    if isinstance(value, (list, tuple)):
+                        value = ' '.join('' if v is None else repr(v) for v in value)
+                    result.append(dict(common, group=group, name=name, metric=metric,
+                                       unit=units.get(metric, ''), value=value))
+    return result
+
+
+CSV_COLUMNS = ('run', 'label', 'controller', 'scenario', 'source', 'window_start',
+               'window_end', 'group', 'name', 'metric', 'unit', 'value')
+
+
+def write_csv(path, table_rows):
+    with open(path, 'w', encoding='utf-8', newline='') as stream:
+        writer = csv.DictWriter(stream, CSV_COLUMNS)
+        writer.writeheader()
+        for row in table_rows:
+            writer.writerow({k: ('' if row[k] is None else row[k]) for k in CSV_COLUMNS})
+
+
+def markdown_tables(compared):
+    """One Markdown table per joint (and per arm): rows metrics, columns runs."""
+    blocks = []
+    for group, key, units_key in (('joint', 'per_joint', 'units'),
+                                  ('arm', 'per_arm', 'per_arm_units')):
+        names = []
+        for c in compared:
+            for name in c.document.get(key) or {}:
+                if name not in names:
+                    names.append(name)
+        for name in names:
+            metrics = []
+            units = {}
+            for c in compared:
+                values = (c.document.get(key) or {}).get(name, {})
+                units.update(c.document.get(units_key, {}))
+                metrics += [m for m in values if m not in metrics]
+            header = ['metric'] + [c.label for c in compared]
+            lines = [f'### {group} {name}', '', '| ' + ' | '.join(header) + ' |',
+                     '|' + '---|' * len(header)]
+            for metric in metrics:
+                unit = units.get(metric, '')
+                title = report.METRIC_TITLES.get(metric, metric)
+                title += f' ({unit})' if unit else ''
+                cells = []
+                for c in compared:
+                    values = (c.document.get(key) or {}).get(name)
+                    cells.append('-' if values is None else report.format_value(
+                        values.get(metric)))
+                lines.append('| ' + ' | '.join([title] + cells) + ' |')
+            blocks.append('\n'.join(lines))
+    return blocks
+
+
+# --- figures -------------------------------------------------------------------------------
+def common_joints(compared):
+    """Joints present in every run, in the first run's order."""
+    names = list(compared[0].trace.joint_names)
+    for c in compared[1:]:
+        names = [n for n in names if n in c.trace.joint_names]
+    return names
+
+
+def pick(compared, controller):
+    """The first run of a controller type, or None."""
+    return next((c for c in compared if c.controller == controller), None)
+
+
+def make_figures(compared, out_dir, joints=None):
+    """Fig. 3 pairs and overlays; return [(title, file name)]."""
+    out = Path(out_dir)
+    figures = []
+    shared = common_joints(compared)
+    if joints:
+        unknown = [j for j in joints if j not in shared]
+        if unknown:
+            raise AnalysisError(f'joint {unknown[0]!r} is not in every run; common joints: '
+                                + (', '.join(shared) or 'none'))
+        shared = [j for j in shared if j in joints]
+    pid, absmc = pick(compared, 'pid_rc'), pick(compared, 'absmc')
+    if pid is not None and absmc is not None:
+        for joint in shared:
+            filename = f'fig3_{joint}.png'
+            plots.plot_fig3(pid.trace, absmc.trace, joint, out / filename,
+                            (pid.label, absmc.label),
+                            f'{joint}: {pid.label} and {absmc.label} (Fig. 3 layout)')
+            figures.append((f'Fig. 3 layout, {joint}', filename))
+    if not shared:
+        return figures
+    traces = [c.trace for c in compared]
+    labels = [c.label for c in compared]
+    start = min(c.evaluation_start for c in compared)
+    for quantity, filename, title in (
+            ('error', 'overlay_error.png', 'Tracking error e = x1 - yd'),
+            ('command', 'overlay_command.png', 'Controller output u'),
+            ('d3_estimate_error', 'overlay_d3_estimate_error.png',
+             'NDO estimation error D3 - D3_hat')):
+        if quantity == 'd3_estimate_error' and all(
+                t.estimated_disturbance is None for t in traces):
+            continue
+        plots.plot_overlay(traces, labels, shared, quantity, out / filename, start,
+                           title + (f' (y axes scaled to t >= {start:g} s)'
+                                    if quantity != 'command' else ''))
+        figures.append((title, filename))
+    return figures
+
+
+def write_markdown(path, compared, figures):
+    lines = ['# Comparison of runs', '', '| run | controller | scenario | source | samples '
+             '| window (s) | path |', '|---|---|---|---|---|---|---|']
+    for c in compared:
+        d = c.document
+        lines.append(f'| {c.label} | {d["controller"] or "?"} | {d["scenario"] or "?"} | '
+                     f'{d["source"]} | {c.trace.time.size} | {d["window"][0]:g} .. '
+                     f'{d["window"][1]:g} | `{c.run.path}` |')
+    for c in compared:
+        for text in c.run.warnings:
+            lines.append(f'\n- warning ({c.label}): {text}')
+    lines += ['', '## Metrics', '']
+    for block in markdown_tables(compared):
+        lines += [block, '']
+    if figures:
+        lines += ['## Figures', '']
+        for title, filename in figures:
+            lines += [f'### {title}', '', f'![{title}]({filename})', '']
+    Path(path).write_text('\n'.join(lines), encoding='utf-8')
+
+
+def compare(paths, out_dir='comparison', scenario=None, evaluation_start=None,
+            controllers=None, joints=None):
+    """Read runs, write comparison.csv, comparison.md and figures into out_dir.
+
+    Returns
+    -------
+    tuple
+        (list of ComparedRun, output Path, figures [(title, file name)]).
+    """
+    compared = load_runs(paths, scenario, evaluation_start, controllers)
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise AnalysisError(f'cannot create {str(out)!r}: {error.strerror}') from None
+    write_csv(out / 'comparison.csv', rows(compared))
+    figures = make_figures(compared, out, joints)
+    write_markdown(out / 'comparison.md', compared, figures)
+    return compared, out, figures
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog=PROG, description='Compare runs: metrics and '
+                                     "overlays (the paper's Fig. 3 for PID + RC and ABSMC).")
+    parser.add_argument('runs', nargs='+', metavar='RUN',
+                        help='bag directory or .mcap, trace .npz, or results directory')
+    parser.add_argument('--out', default='comparison', help='output directory')
+    parser.add_argument('--scenario', help='scenario of every run: windows, controller')
+    parser.add_argument('--evaluation-start', type=float, metavar='S',
+                        help='metrics over t >= S s for every run')
+    parser.add_argument('--controllers', nargs='+', metavar='TYPE',
+                        help="controller type per run, in order ('-' keeps the run's)")
+    parser.add_argument('--joints', nargs='+', metavar='NAME', help='joints to draw')
+    args = parser.parse_args(argv)
+    try:
+        compared, out, figures = compare(args.runs, args.out, args.scenario,
+                                         args.evaluation_start, args.controllers,
+                                         args.joints)
+    except AbsmcError as error:
+        print(f'{PROG}: error: {error}', file=sys.stderr)
+        return 2
+    for c in compared:
+        for text in c.run.warnings:
+            print(f'{PROG}: warning: {c.label}: {text}', file=sys.stderr)
+    for c in compared:
+        worst = max(m['max_error'] for m in c.document['per_joint'].values())
+        print(f'{PROG}: {c.label}: {c.run.kind} {c.run.path}, max|e| over joints '
+              f'{worst:.3e} rad')
+    print(f'{PROG}: wrote {out / "comparison.csv"}, {out / "comparison.md"} and '
+          f'{len(figures)} figures')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
