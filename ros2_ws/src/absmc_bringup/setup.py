@@ -33,6 +33,7 @@ setup(
             'offline = absmc_bringup.offline:main',
             'recorder = absmc_bringup.recorder_node:main',
             'prepare = absmc_bringup.prepare:main',
+            'player = absmc_bringup.player_node:main',
         ],
     },
 )
