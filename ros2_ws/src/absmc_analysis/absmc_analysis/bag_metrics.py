@@ -1,0 +1,165 @@
+"""Metrics of a recorded run, in the schema of the offline runner's metrics.json (ROS-free).
+
+:func:`metrics_from_bag` reads the bag with :func:`absmc_analysis.bag_reader.read_trace`
+(lockstep alignment by message order) and returns the document that
+``absmc_bringup.offline.metrics_document`` gives for the same run, with ``source = 'bag'``,
+so the two can be compared key by key.
+"""
+
+from absmc_analysis.bag_reader import read_bag, read_trace, sample_period_of
+from absmc_analysis.bag_reader import TRACE_OPTIONAL_TOPICS, TRACE_REQUIRED_TOPICS
+from absmc_analysis.metrics import compute_metrics, METRIC_UNITS
+
+
+def controller_uses_observer(controller):
+    """Whether a controller type feeds on the NDO estimate, or None when unknown.
+
+    Asks absmc_controller (a controller built from its default parameters) when that
+    package is importable; absmc_analysis does not depend on it otherwise.
+    """
+    try:
+        from absmc_common.parameters import validate
+        from absmc_controller.controllers import build_controller, PARAMETERS
+    except ImportError:
+        return None
+    try:
+        values = validate(PARAMETERS, {})
+        values['controller_type'] = controller
+        return bool(build_controller(values, 1, 0.001, controller).uses_observer)
+    except Exception:  # unknown type or an interface change: decide from the bag instead
+        return None
+
+
+def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
+                     uses_observer=None, max_tail=2):
+    """The metrics document of a recorded lockstep run.
+
+    Parameters
+    ----------
+    bag_path : str or Path
+        rosbag2 directory or .mcap file.
+    evaluation_start : float
+        Metrics are computed over t >= evaluation_start, in s.
+    scenario_name, controller : str
+        Recorded in the document; controller also decides whether observer metrics are
+        given.
+    uses_observer : bool, optional
+        Whether the controller used the NDO estimate (observer metrics are None when not,
+        as in the offline document). Default: asked of absmc_controller for that controller
+        type; when unknown, whether /disturbances/estimate was recorded.
+    max_tail : int
+        See :func:`absmc_analysis.bag_reader.read_trace`.
+
+    Returns
+    -------
+    dict
+        ``scenario``, ``controller``, ``source`` ('bag'), ``sample_period`` (s, from the
+        /joint_states stamps), ``window`` ([start, end] s), ``units`` (METRIC_UNITS),
+        ``per_joint`` ({joint: {rms_error, max_error, itae, tv_u_per_s, rms_du_dt,
+        max_abs_u, rms_u, ndo_rms_error_d2, ndo_rms_error_d3, ndo_rel_rms_d2,
+        ndo_rel_rms_d3}}), plus ``samples`` (aligned samples read) and ``bag_warnings``.
+
+    Raises
+    ------
+    AnalysisError
+        For an unreadable bag, a missing topic, misaligned topics or a window with fewer
+        than two samples.
+    """
+    data = read_bag(bag_path, TRACE_REQUIRED_TOPICS + TRACE_OPTIONAL_TOPICS,
+                    required=TRACE_REQUIRED_TOPICS)
+    trace = read_trace(bag_path, scenario_name, controller, max_tail=max_tail, data=data)
+    if uses_observer is None:
+        uses_observer = controller_uses_observer(controller)
+    if uses_observer is False:
+        trace.estimated_disturbance = None
+    metrics = compute_metrics(trace, evaluation_start)
+    return {
+        'scenario': scenario_name,
+        'controller': controller,
+        'source': 'bag',
+        'sample_period': sample_period_of(data),
+        'window': metrics['window'],
+        'units': METRIC_UNITS,
+        'per_joint': metrics['per_joint'],
+        'samples': int(trace.time.size),
+        'bag_warnings': list(data.warnings),
+    }
+
+
+def _scenario_defaults(name_or_path):
+    """(name, evaluation_start, controller) of a scenario, via absmc_bringup when present."""
+    try:
+        from absmc_bringup.scenario import Scenario
+    except ImportError:
+        return name_or_path, None, None
+    scenario = Scenario.load(name_or_path)
+    return scenario.name, scenario.experiment['evaluation_start'], scenario.controller_type
+
+
+def format_summary(document):
+    """One line per joint: the headline figures of a metrics document."""
+    lines = []
+    for name, m in document['per_joint'].items():
+        ndo = m['ndo_rel_rms_d3']
+        ndo_text = 'n/a' if ndo is None else f'{100 * ndo:.2f} %'
+        lines.append(
+            f'{document["scenario"]} {document["controller"]} {name} (bag): '
+            f'max|e| {m["max_error"]:.3e} rad, RMS e {m["rms_error"]:.3e} rad, '
+            f'TV(u)/s {m["tv_u_per_s"]:.3g} V/s, max|u| {m["max_abs_u"]:.3g} V, '
+            f'NDO D3 rel. RMS error {ndo_text}')
+    return '\n'.join(lines)
+
+
+def main(argv=None):
+    """``bag_metrics BAG [--scenario S] [--controller C] [--evaluation-start T] [--out F]``."""
+    import argparse
+    import json
+    from pathlib import Path
+    import sys
+    import warnings
+
+    from absmc_common.errors import AbsmcError
+    from absmc_common.graph import EXPERIMENT_PARAMETERS
+
+    parser = argparse.ArgumentParser(
+        prog='bag_metrics', description='Metrics of a recorded lockstep run (rosbag2/MCAP).')
+    parser.add_argument('bag', help='rosbag2 directory or .mcap file')
+    parser.add_argument('--scenario', default='',
+                        help='scenario name or file: gives evaluation_start and controller')
+    parser.add_argument('--controller', help="controller type (default: the scenario's)")
+    parser.add_argument('--evaluation-start', type=float,
+                        help='start of the evaluation window in s (default: from the scenario)')
+    parser.add_argument('--out', help='write the metrics document to this JSON file')
+    args = parser.parse_args(argv)
+    try:
+        name, start, controller = args.scenario, None, None
+        if args.scenario:
+            name, start, controller = _scenario_defaults(args.scenario)
+        if args.evaluation_start is not None:
+            start = args.evaluation_start
+        if start is None:
+            start = next(p.default for p in EXPERIMENT_PARAMETERS
+                         if p.name == 'evaluation_start')
+        controller = args.controller or controller or ''
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore')     # reported below, once, on one line each
+            document = metrics_from_bag(args.bag, start, name, controller)
+    except AbsmcError as error:
+        print(f'bag_metrics: error: {error}', file=sys.stderr)
+        return 2
+    for text in document['bag_warnings']:
+        print(f'bag_metrics: warning: {text}', file=sys.stderr)
+    if args.out:
+        out = Path(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        with open(out, 'w', encoding='utf-8') as stream:
+            json.dump(document, stream, indent=2)
+            stream.write('\n')
+    print(format_summary(document))
+    if args.out:
+        print(f'bag_metrics: wrote {args.out}')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

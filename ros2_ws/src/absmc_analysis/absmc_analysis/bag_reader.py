@@ -1,0 +1,767 @@
+"""Read recorded runs: rosbag2 bags (MCAP storage) or bare .mcap files (ROS-free).
+
+Only ``mcap`` and ``rosbags`` are used (no rclpy). A bag is read in one linear pass over
+its MCAP file(s), in file order, which is the order the recorder received the messages
+per topic; each message is decoded into growing numpy arrays:
+
+- ``std_msgs/msg/Float64MultiArray``: ``fields['data']`` of shape (K, *layout sizes) (the
+  layout's dimension sizes when their product is the data length, else (K, length)) and
+  ``dims`` = [(label, size), ...] from the first message. The layout of the first message
+  is decoded with rosbags and cross-checked; every later message with the same layout bytes
+  is read with ``np.frombuffer`` at the same offset, without a per-message parse.
+- ``sensor_msgs/msg/JointState``: ``stamp_ns``, ``position``, ``velocity``, ``effort``
+  (K, n); ``names`` from the first message (they must not change).
+- ``rosgraph_msgs/msg/Clock``: ``clock_ns``.
+- anything else: the rosbags-decoded ``messages`` (and ``stamp_ns`` if it has a Header).
+
+A truncated or corrupt MCAP file (a recorder killed before closing) is read up to the last
+complete chunk, with a :class:`BagWarning`; every other problem is an
+:class:`~absmc_analysis.errors.AnalysisError` with a one-line message.
+
+Alignment of a run into a :class:`~absmc_analysis.metrics.Trace` (:func:`read_trace`):
+/joint_states carries the sample time t_k in its header stamp; the Float64MultiArray topics
+carry no stamp. In a lockstep run every node publishes exactly one message per sample, in
+sample order, on reliable topics, so **the i-th message of each topic belongs to the i-th
+/joint_states sample**. This is checked: the /joint_states stamps must advance by one sample
+period each (a gap means a lost message), and every per-sample topic must hold as many
+messages as /joint_states, except for at most ``max_tail`` samples at the end of the run (a
+run stopped mid-sample); all topics are then cut to the shortest. A larger difference is an
+error (a lost message or a realtime run, where nodes may skip samples): never a silent
+misalignment. Log times are not used for alignment.
+"""
+
+from dataclasses import dataclass, field
+import json
+from pathlib import Path
+import struct
+import warnings
+
+from mcap.exceptions import McapError
+from mcap.reader import NonSeekingReader
+import numpy as np
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+import yaml
+
+from absmc_analysis.errors import AnalysisError
+from absmc_analysis.metrics import Trace
+
+# The recorder's custom-data key (absmc_bringup.bag_writer.RECORDER_INFO_KEY).
+RECORDER_INFO_KEY = 'absmc.recorder'
+
+TOPIC_CLOCK = '/clock'
+TOPIC_JOINT_STATES = '/joint_states'
+TOPIC_MOTOR_STATES = '/motor_states'
+TOPIC_TRUE_DISTURBANCES = '/disturbances/true'
+TOPIC_ESTIMATED_DISTURBANCES = '/disturbances/estimate'
+TOPIC_REFERENCE = '/reference'
+TOPIC_COMMANDS = '/motor_voltage_controller/commands'
+TOPIC_CONTROLLER_DIAGNOSTICS = '/motor_voltage_controller/diagnostics'
+
+# What read_trace needs, and what it uses when present.
+TRACE_REQUIRED_TOPICS = (TOPIC_JOINT_STATES, TOPIC_MOTOR_STATES, TOPIC_REFERENCE,
+                         TOPIC_COMMANDS, TOPIC_TRUE_DISTURBANCES)
+TRACE_OPTIONAL_TOPICS = (TOPIC_ESTIMATED_DISTURBANCES, TOPIC_CONTROLLER_DIAGNOSTICS)
+
+_MCAP_MAGIC = b'\x89MCAP0\r\n'
+_NS_PER_S = 1_000_000_000
+_READ_ERRORS = (McapError, struct.error, EOFError, ValueError, RuntimeError, OSError,
+                KeyError)
+_TYPESTORE = None
+
+
+class BagWarning(UserWarning):
+    """The bag is readable but incomplete (truncated MCAP, no metadata.yaml, ...)."""
+
+
+def _warn(warning_list, text):
+    warning_list.append(text)
+    warnings.warn(text, BagWarning, stacklevel=3)
+
+
+def _typestore():
+    global _TYPESTORE
+    if _TYPESTORE is None:
+        _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+    return _TYPESTORE
+
+
+# --- locating the files ------------------------------------------------------------------
+@dataclass
+class BagSource:
+    """Where a bag's messages are and what its metadata says.
+
+    Attributes
+    ----------
+    path : Path
+        The bag directory, or the .mcap file given.
+    mcap_paths : list of Path
+        The storage files, in order.
+    metadata : dict or None
+        ``rosbag2_bagfile_information`` of metadata.yaml, None for a bare .mcap file or a
+        bag that was never closed.
+    message_counts : dict
+        Topic -> message count from metadata.yaml (empty without it).
+    recorder : dict or None
+        The recorder's account (custom data ``absmc.recorder``), when present.
+    """
+
+    path: Path
+    mcap_paths: list
+    metadata: dict = None
+    message_counts: dict = field(default_factory=dict)
+    recorder: dict = None
+
+
+def _check_mcap(path):
+    try:
+        with open(path, 'rb') as stream:
+            magic = stream.read(len(_MCAP_MAGIC))
+    except OSError as error:
+        raise AnalysisError(f'cannot read {str(path)!r}: {error.strerror}') from None
+    if len(magic) < len(_MCAP_MAGIC) and _MCAP_MAGIC.startswith(magic):
+        raise AnalysisError(f'{str(path)!r} is empty: the recorder wrote nothing to it (killed '
+                            'before its first chunk?)')
+    if magic != _MCAP_MAGIC:
+        raise AnalysisError(f'{str(path)!r} is not an MCAP file (bad magic bytes)')
+
+
+def _read_metadata(directory, warning_list):
+    meta_path = directory / 'metadata.yaml'
+    try:
+        with open(meta_path, encoding='utf-8') as stream:
+            document = yaml.safe_load(stream)
+    except (OSError, yaml.YAMLError) as error:
+        reason = str(error).splitlines()[0]
+        raise AnalysisError(f'bag {str(directory)!r}: unreadable metadata.yaml: {reason}') \
+            from None
+    info = document.get('rosbag2_bagfile_information') if isinstance(document, dict) else None
+    if not isinstance(info, dict):
+        raise AnalysisError(
+            f'bag {str(directory)!r}: metadata.yaml has no rosbag2_bagfile_information')
+    storage = info.get('storage_identifier')
+    if storage != 'mcap':
+        raise AnalysisError(
+            f'bag {str(directory)!r}: storage {storage!r} is not supported, only mcap')
+    files = info.get('relative_file_paths') or []
+    if not files:
+        raise AnalysisError(f'bag {str(directory)!r}: metadata.yaml lists no storage files')
+    if info.get('compression_mode'):
+        raise AnalysisError(
+            f'bag {str(directory)!r}: compression mode {info["compression_mode"]!r} is not '
+            'supported (record without file/message compression)')
+    paths = [directory / name for name in files]
+    missing = [str(p) for p in paths if not p.is_file()]
+    if missing:
+        raise AnalysisError(f'bag {str(directory)!r}: storage file {missing[0]!r} is missing')
+    counts = {}
+    for entry in info.get('topics_with_message_count') or []:
+        try:
+            counts[entry['topic_metadata']['name']] = int(entry['message_count'])
+        except (KeyError, TypeError, ValueError):
+            continue
+    recorder = None
+    custom = info.get('custom_data') or {}
+    if isinstance(custom, dict) and RECORDER_INFO_KEY in custom:
+        try:
+            recorder = json.loads(custom[RECORDER_INFO_KEY])
+        except (TypeError, ValueError):
+            _warn(warning_list, f'bag {str(directory)!r}: unreadable {RECORDER_INFO_KEY} '
+                  'custom data, ignored')
+    return BagSource(directory, paths, info, counts, recorder)
+
+
+def open_bag(path, warning_list=None):
+    """Locate a bag's MCAP file(s) and read its metadata.
+
+    Parameters
+    ----------
+    path : str or Path
+        A rosbag2 directory (metadata.yaml and .mcap), its metadata.yaml, or a .mcap file.
+    warning_list : list, optional
+        Receives the text of every warning issued.
+
+    Returns
+    -------
+    BagSource
+
+    Raises
+    ------
+    AnalysisError
+        Missing path; a directory that is not a bag; storage other than mcap; a storage
+        file that is missing or not MCAP.
+    """
+    warning_list = [] if warning_list is None else warning_list
+    path = Path(path)
+    if not path.exists():
+        raise AnalysisError(f'bag {str(path)!r} does not exist')
+    if path.is_file() and path.name == 'metadata.yaml':
+        path = path.parent
+    if path.is_file():
+        _check_mcap(path)
+        return BagSource(path, [path])
+    if (path / 'metadata.yaml').is_file():
+        source = _read_metadata(path, warning_list)
+    else:
+        mcaps = sorted(p for p in path.glob('*.mcap') if p.is_file())
+        if not mcaps:
+            raise AnalysisError(
+                f'{str(path)!r} is not a rosbag2 bag: no metadata.yaml and no .mcap file')
+        _warn(warning_list, f'bag {str(path)!r} has no metadata.yaml (the recording was not '
+              f'closed); reading {", ".join(p.name for p in mcaps)}')
+        source = BagSource(path, mcaps)
+    for mcap_path in source.mcap_paths:
+        _check_mcap(mcap_path)
+    return source
+
+
+# --- decoding ------------------------------------------------------------------------------
+class _Growing:
+    """Rows of a fixed shape appended to a numpy buffer that doubles when full."""
+
+    def __init__(self, row_shape, dtype, capacity):
+        self._buffer = np.empty((max(int(capacity), 16),) + tuple(row_shape), dtype=dtype)
+        self.size = 0
+
+    def append(self, row):
+        if self.size == self._buffer.shape[0]:
+            grown = np.empty((2 * self.size,) + self._buffer.shape[1:], self._buffer.dtype)
+            grown[:self.size] = self._buffer
+            self._buffer = grown
+        self._buffer[self.size] = row
+        self.size += 1
+
+    def array(self):
+        return self._buffer[:self.size].copy()
+
+
+class _Scalars:
+    """int64 values appended to a list, converted once."""
+
+    def __init__(self):
+        self.values = []
+        self.append = self.values.append
+
+    def array(self):
+        return np.array(self.values, dtype=np.int64)
+
+
+def _cdr_walk_multiarray(raw):
+    """(dims, data offset, data length, dtype) of a CDR Float64MultiArray."""
+    if len(raw) < 4 or raw[0] != 0 or raw[1] not in (0, 1):
+        raise ValueError('not a plain CDR message')
+    little = raw[1] == 1
+    u32 = struct.Struct('<I' if little else '>I').unpack_from
+    pos = 4
+
+    def align(position, size):
+        return position + (-(position - 4)) % size
+
+    (count,), pos = u32(raw, pos), pos + 4
+    dims = []
+    for _ in range(count):
+        pos = align(pos, 4)
+        (length,) = u32(raw, pos)
+        label = bytes(raw[pos + 4:pos + 4 + length]).rstrip(b'\0').decode('utf-8')
+        pos = align(pos + 4 + length, 4)
+        (size,) = u32(raw, pos)
+        pos += 8                                        # size, stride
+        dims.append((label, int(size)))
+    pos = align(pos, 4) + 4                             # data_offset
+    pos = align(pos, 4)
+    (length,) = u32(raw, pos)
+    pos = align(pos + 4, 8) if length else pos + 4
+    if pos + 8 * length > len(raw):
+        raise ValueError('data runs past the end of the message')
+    return dims, pos, int(length), np.dtype('<f8' if little else '>f8')
+
+
+class _Series:
+    """Accumulates one topic's messages; subclasses decode."""
+
+    def __init__(self, topic, msgtype, capacity):
+        self.topic = topic
+        self.msgtype = msgtype
+        self.capacity = capacity
+        self.log_time = _Scalars()
+
+    def add(self, log_time, raw):
+        self.decode(raw)
+        self.log_time.append(log_time)
+
+    def result(self):
+        series = TopicSeries(self.topic, self.msgtype, self.log_time.array(), {})
+        self.finish(series)
+        return series
+
+    def error(self, text):
+        return AnalysisError(f'{self.topic} message {len(self.log_time.values)}: {text}')
+
+
+class _MultiArraySeries(_Series):
+
+    def __init__(self, topic, msgtype, capacity):
+        super().__init__(topic, msgtype, capacity)
+        self._prefix = None
+        self._rows = None
+
+    def _layout(self, raw):
+        try:
+            dims, offset, length, dtype = _cdr_walk_multiarray(raw)
+        except (ValueError, struct.error, UnicodeDecodeError) as error:
+            raise self.error(f'undecodable Float64MultiArray ({error})') from None
+        return dims, offset, length, dtype
+
+    def decode(self, raw):
+        prefix = self._prefix
+        if prefix is not None and len(raw) == self._size and raw.startswith(prefix):
+            self._rows.append(np.frombuffer(raw, self._dtype, self._length, self._offset))
+            return
+        dims, offset, length, dtype = self._layout(raw)
+        values = np.frombuffer(raw, dtype, length, offset)
+        if self._rows is None:
+            message = _typestore().deserialize_cdr(bytes(raw), self.msgtype)
+            decoded = [(d.label, int(d.size)) for d in message.layout.dim]
+            if decoded != dims or not np.array_equal(np.asarray(message.data), values,
+                                                     equal_nan=True):
+                raise self.error('the fast decoder disagrees with rosbags')
+            self.dims = dims
+            self._length = length
+            self._rows = _Growing((length,), np.float64, self.capacity)
+        elif length != self._length:
+            raise self.error(f'{length} values, the earlier messages have {self._length}')
+        self._prefix = bytes(raw[:offset])
+        self._size = len(raw)
+        self._offset = offset
+        self._dtype = dtype
+        self._rows.append(values)
+
+    def finish(self, series):
+        if self._rows is None:
+            series.fields['data'] = np.empty((0, 0))
+            return
+        data = self._rows.array()
+        shape = tuple(size for _, size in self.dims)
+        if shape and int(np.prod(shape)) == self._length:
+            data = data.reshape((data.shape[0],) + shape)
+        series.fields['data'] = data
+        series.dims = list(self.dims)
+
+
+class _JointStateSeries(_Series):
+
+    def __init__(self, topic, msgtype, capacity):
+        super().__init__(topic, msgtype, capacity)
+        self.names = None
+        self.stamp = _Scalars()
+
+    def decode(self, raw):
+        try:
+            message = _typestore().deserialize_cdr(bytes(raw), self.msgtype)
+        except Exception as error:  # rosbags raises several types on bad CDR
+            raise self.error(f'undecodable JointState ({error})') from None
+        names = list(message.name)
+        if self.names is None:
+            self.names = names
+            n = len(names)
+            self._arrays = [_Growing((n,), np.float64, self.capacity) for _ in range(3)]
+        elif names != self.names:
+            raise self.error(f'joint names {names} differ from those of the first message, '
+                             f'{self.names}')
+        n = len(self.names)
+        for rows, values, label in zip(self._arrays, (message.position, message.velocity,
+                                                      message.effort),
+                                       ('position', 'velocity', 'effort')):
+            if len(values) == 0 and label == 'effort':
+                values = np.full(n, np.nan)
+            elif len(values) != n:
+                raise self.error(f'{len(values)} {label} values for {n} joints')
+            rows.append(values)
+        stamp = message.header.stamp
+        self.stamp.append(stamp.sec * _NS_PER_S + stamp.nanosec)
+
+    def finish(self, series):
+        series.names = list(self.names or [])
+        series.fields['stamp_ns'] = self.stamp.array()
+        for label, index in (('position', 0), ('velocity', 1), ('effort', 2)):
+            series.fields[label] = (self._arrays[index].array() if self.names is not None
+                                    else np.empty((0, 0)))
+
+
+class _ClockSeries(_Series):
+
+    def __init__(self, topic, msgtype, capacity):
+        super().__init__(topic, msgtype, capacity)
+        self.clock = _Scalars()
+
+    def decode(self, raw):
+        if len(raw) < 12 or raw[1] not in (0, 1):
+            raise self.error('undecodable Clock')
+        sec, nanosec = struct.unpack_from('<iI' if raw[1] == 1 else '>iI', raw, 4)
+        self.clock.append(sec * _NS_PER_S + nanosec)
+
+    def finish(self, series):
+        series.fields['clock_ns'] = self.clock.array()
+
+
+class _GenericSeries(_Series):
+
+    def __init__(self, topic, msgtype, capacity):
+        super().__init__(topic, msgtype, capacity)
+        self.messages = []
+        self.stamp = _Scalars()
+
+    def decode(self, raw):
+        try:
+            message = _typestore().deserialize_cdr(bytes(raw), self.msgtype)
+        except Exception as error:  # rosbags raises several types on bad CDR
+            raise self.error(f'undecodable {self.msgtype} ({error})') from None
+        self.messages.append(message)
+        header = getattr(message, 'header', None)
+        if header is not None and hasattr(header, 'stamp'):
+            self.stamp.append(header.stamp.sec * _NS_PER_S + header.stamp.nanosec)
+
+    def finish(self, series):
+        series.messages = self.messages
+        if self.stamp.values:
+            series.fields['stamp_ns'] = self.stamp.array()
+
+
+_DECODERS = {
+    'std_msgs/msg/Float64MultiArray': _MultiArraySeries,
+    'sensor_msgs/msg/JointState': _JointStateSeries,
+    'rosgraph_msgs/msg/Clock': _ClockSeries,
+}
+
+
+def _register_schema(schema, topic):
+    """Make a type from a bag's ros2msg schema known to the typestore."""
+    store = _typestore()
+    if schema is None or schema.name in store.fielddefs:
+        return
+    if schema.encoding != 'ros2msg':
+        raise AnalysisError(f'{topic}: schema encoding {schema.encoding!r} of {schema.name} '
+                            'is not supported (ros2msg only)')
+    text = schema.data.decode('utf-8')
+    types = {}
+    sections = text.split('=' * 80 + '\n')
+    try:
+        types.update(get_types_from_msg(sections[0], schema.name))
+        for section in sections[1:]:
+            head, _, body = section.partition('\n')
+            if head.startswith('MSG: '):
+                package, _, name = head[5:].strip().partition('/')
+                types.update(get_types_from_msg(body, f'{package}/msg/{name}'))
+        store.register(types)
+    except Exception as error:  # rosbags raises its own parse errors
+        raise AnalysisError(f'{topic}: cannot parse the schema of {schema.name}: {error}') \
+            from None
+
+
+# --- reading -------------------------------------------------------------------------------
+@dataclass
+class TopicSeries:
+    """One topic's messages, decoded into arrays with the message index first.
+
+    Attributes
+    ----------
+    topic, msgtype : str
+    log_time_ns : ndarray of int64, shape (K,)
+        The bag's log times (see absmc_bringup.bag_writer for how the recorder sets them).
+    fields : dict of str to ndarray
+        Decoded fields, per message type (module docstring).
+    dims : list of (str, int)
+        Float64MultiArray layout of the first message.
+    names : list of str
+        JointState names.
+    messages : list or None
+        Decoded messages of types without an array decoder.
+    """
+
+    topic: str
+    msgtype: str
+    log_time_ns: np.ndarray
+    fields: dict
+    dims: list = field(default_factory=list)
+    names: list = field(default_factory=list)
+    messages: list = None
+
+    def __len__(self):
+        return int(self.log_time_ns.size)
+
+
+@dataclass
+class BagData:
+    """What :func:`read_bag` read.
+
+    Attributes
+    ----------
+    source : BagSource
+    series : dict of str to TopicSeries
+        The requested topics present in the bag.
+    topics : dict of str to str
+        Every topic found in the bag (the part read) -> type.
+    complete : bool
+        False when an MCAP file ended early or was corrupt.
+    warnings : list of str
+    """
+
+    source: BagSource
+    series: dict
+    topics: dict
+    complete: bool = True
+    warnings: list = field(default_factory=list)
+
+    def __getitem__(self, topic):
+        return self.series[topic]
+
+    def __contains__(self, topic):
+        return topic in self.series
+
+
+def _read_file(mcap_path, wanted, accumulators, topics, counts):
+    """Stream one MCAP file; return the read error (or None when it ended cleanly)."""
+    with open(mcap_path, 'rb') as stream:
+        reader = NonSeekingReader(stream, record_size_limit=1 << 32)
+        iterator = reader.iter_messages(topics=wanted, log_time_order=False)
+        while True:
+            try:
+                schema, channel, message = next(iterator)
+            except StopIteration:
+                return None
+            except _READ_ERRORS as error:
+                reason = str(error) or type(error).__name__
+                return f'{reason} near byte {stream.tell()}'
+            series = accumulators.get(channel.topic)
+            if series is None:
+                msgtype = schema.name if schema is not None else ''
+                if channel.message_encoding != 'cdr':
+                    raise AnalysisError(f'{channel.topic}: message encoding '
+                                        f'{channel.message_encoding!r} is not cdr')
+                _register_schema(schema, channel.topic)
+                decoder = _DECODERS.get(msgtype, _GenericSeries)
+                series = decoder(channel.topic, msgtype, counts.get(channel.topic, 1024))
+                accumulators[channel.topic] = series
+                topics[channel.topic] = msgtype
+            series.add(message.log_time, message.data)
+
+
+def read_bag(path, topics=None, required=()):
+    """Read topics of a bag into arrays, in one pass.
+
+    Parameters
+    ----------
+    path : str or Path
+        A rosbag2 directory, its metadata.yaml, or a .mcap file.
+    topics : sequence of str, optional
+        Topics to decode (default: all).
+    required : sequence of str
+        Topics that must hold at least one message.
+
+    Returns
+    -------
+    BagData
+
+    Raises
+    ------
+    AnalysisError
+        As :func:`open_bag`; a bag without a readable message; a required topic missing;
+        an undecodable message.
+
+    Warns
+    -----
+    BagWarning
+        An MCAP file truncated or corrupt (the messages before the damage are returned), no
+        metadata.yaml, or counts that disagree with metadata.yaml.
+    """
+    warning_list = []
+    source = open_bag(path, warning_list)
+    wanted = None if topics is None else list(dict.fromkeys(list(topics) + list(required)))
+    accumulators = {}
+    found = {}
+    complete = True
+    for mcap_path in source.mcap_paths:
+        failure = _read_file(mcap_path, wanted, accumulators, found, source.message_counts)
+        if failure is not None:
+            complete = False
+            read = sum(len(s.log_time.values) for s in accumulators.values())
+            _warn(warning_list, f'bag {str(source.path)!r}: {mcap_path.name} is truncated or '
+                  f'corrupt ({failure}); using the {read} messages read before it')
+            break
+    series = {topic: acc.result() for topic, acc in accumulators.items()}
+    if not series:
+        what = 'no messages' if wanted is None else 'no messages on ' + ', '.join(wanted)
+        raise AnalysisError(f'bag {str(source.path)!r} holds {what}'
+                            + ('' if complete else ' that could be read'))
+    missing = [topic for topic in required if topic not in series]
+    if missing:
+        raise AnalysisError(
+            f'bag {str(source.path)!r} has no messages on {missing[0]} (needed); it has: '
+            + ', '.join(sorted(series)))
+    if complete and source.message_counts:
+        for topic, data in series.items():
+            expected = source.message_counts.get(topic)
+            if expected is not None and expected != len(data):
+                _warn(warning_list, f'bag {str(source.path)!r}: {topic} has {len(data)} '
+                      f'messages, metadata.yaml says {expected}')
+    return BagData(source, series, found, complete, warning_list)
+
+
+# --- a run as a Trace ----------------------------------------------------------------------
+def _per_sample(data, topic, shape, what):
+    """The values of a Float64MultiArray topic as (K, *shape), or an AnalysisError."""
+    values = data[topic].fields['data']
+    rows = values.shape[0]
+    size = int(np.prod(shape))
+    flat = values.reshape(rows, -1)
+    if flat.shape[1] != size:
+        dims = ' x '.join(f'{label} {size}' for label, size in data[topic].dims) or 'none'
+        raise AnalysisError(
+            f'{topic}: expected {" x ".join(map(str, shape))} values per message ({what}), '
+            f'got {flat.shape[1]} (layout: {dims})')
+    return flat.reshape((rows,) + tuple(shape))
+
+
+def _check_stamps(stamps, topic):
+    """The sample period in ns from strictly uniform stamps, else an AnalysisError."""
+    if stamps.size < 2:
+        raise AnalysisError(f'{topic}: {stamps.size} message(s), a run needs at least two')
+    steps = np.diff(stamps)
+    period = int(np.median(steps))
+    if period <= 0:
+        raise AnalysisError(f'{topic}: stamps do not increase (median step {period} ns)')
+    bad = np.flatnonzero(steps != period)
+    if bad.size:
+        i = int(bad[0])
+        raise AnalysisError(
+            f'{topic}: stamp steps from {stamps[i] * 1e-9:.9f} s to '
+            f'{stamps[i + 1] * 1e-9:.9f} s at message {i + 1} (sample period {period} ns): '
+            'a sample is missing or repeated, so messages cannot be aligned by order')
+    return period
+
+
+def align_counts(counts, reference_topic, max_tail):
+    """The number of aligned samples, after checking the per-topic counts.
+
+    Parameters
+    ----------
+    counts : dict of str to int
+        Messages per per-sample topic, including reference_topic.
+    reference_topic : str
+        The topic defining the samples (/joint_states).
+    max_tail : int
+        Largest admissible difference from the reference count.
+
+    Returns
+    -------
+    int
+        The smallest count: every topic is cut to it.
+
+    Raises
+    ------
+    AnalysisError
+        When a count differs from the reference by more than max_tail.
+    """
+    reference = counts[reference_topic]
+    for topic, count in counts.items():
+        if abs(count - reference) > max_tail:
+            raise AnalysisError(
+                f'{topic} has {count} messages but {reference_topic} has {reference}: more '
+                f'than {max_tail} apart, so messages cannot be aligned by order (a message '
+                'was lost, the recorder started late, or the run was not lockstep)')
+    return min(counts.values())
+
+
+def read_trace(path, scenario='', controller='', max_tail=2, data=None):
+    """Read a lockstep run from a bag as a Trace (alignment rule: module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The bag.
+    scenario, controller : str
+        Stored in the Trace.
+    max_tail : int
+        Samples by which a topic may fall short of, or exceed, /joint_states at the end.
+    data : BagData, optional
+        Already read bag (path is then only used in messages).
+
+    Returns
+    -------
+    Trace
+        time (s) from the /joint_states stamps; position, velocity from /joint_states;
+        current from /motor_states [0]; reference, command, true disturbance; the estimated
+        disturbance and the diagnostics when recorded (else None), diagnostic labels from
+        the first layout label (comma-separated, as the controller node writes it).
+
+    Raises
+    ------
+    AnalysisError
+        As :func:`read_bag`; wrong array sizes; a gap in the sample stamps; counts that
+        disagree by more than max_tail.
+    """
+    if data is None:
+        data = read_bag(path, TRACE_REQUIRED_TOPICS + TRACE_OPTIONAL_TOPICS,
+                        required=TRACE_REQUIRED_TOPICS)
+    else:
+        missing = [t for t in TRACE_REQUIRED_TOPICS if t not in data]
+        if missing:
+            raise AnalysisError(f'bag {str(path)!r} has no messages on {missing[0]} (needed)')
+    joints = data[TOPIC_JOINT_STATES]
+    names = joints.names
+    n = len(names)
+    if n == 0:
+        raise AnalysisError(f'{TOPIC_JOINT_STATES}: messages name no joints')
+    _check_stamps(joints.fields['stamp_ns'], TOPIC_JOINT_STATES)
+
+    arrays = {
+        TOPIC_MOTOR_STATES: _per_sample(data, TOPIC_MOTOR_STATES, (2, n),
+                                        'quantity 2 x joint'),
+        TOPIC_REFERENCE: _per_sample(data, TOPIC_REFERENCE, (4, n), 'derivative 4 x joint'),
+        TOPIC_COMMANDS: _per_sample(data, TOPIC_COMMANDS, (n,), 'joint'),
+        TOPIC_TRUE_DISTURBANCES: _per_sample(data, TOPIC_TRUE_DISTURBANCES, (2, n),
+                                             'channel 2 x joint'),
+    }
+    if TOPIC_ESTIMATED_DISTURBANCES in data:
+        arrays[TOPIC_ESTIMATED_DISTURBANCES] = _per_sample(
+            data, TOPIC_ESTIMATED_DISTURBANCES, (2, n), 'channel 2 x joint')
+    labels = []
+    if TOPIC_CONTROLLER_DIAGNOSTICS in data:
+        diagnostics = data[TOPIC_CONTROLLER_DIAGNOSTICS]
+        values = diagnostics.fields['data']
+        total = values.reshape(values.shape[0], -1).shape[1]
+        if total % n:
+            raise AnalysisError(f'{TOPIC_CONTROLLER_DIAGNOSTICS}: {total} values per message '
+                                f'is not a multiple of {n} joints')
+        m = total // n
+        arrays[TOPIC_CONTROLLER_DIAGNOSTICS] = _per_sample(
+            data, TOPIC_CONTROLLER_DIAGNOSTICS, (m, n), 'signal x joint')
+        first_label = diagnostics.dims[0][0] if diagnostics.dims else ''
+        candidates = first_label.split(',') if first_label else []
+        labels = candidates if len(candidates) == m else []
+
+    counts = {TOPIC_JOINT_STATES: len(joints)}
+    counts.update({topic: values.shape[0] for topic, values in arrays.items()})
+    k = align_counts(counts, TOPIC_JOINT_STATES, max_tail)
+    cut = {topic: count - k for topic, count in counts.items() if count != k}
+    if cut:
+        _warn(data.warnings, f'bag {str(data.source.path)!r}: run cut to {k} samples; '
+              'dropped the last ' + ', '.join(f'{c} of {t}' for t, c in sorted(cut.items())))
+
+    stamps = joints.fields['stamp_ns'][:k]
+    estimate = arrays.get(TOPIC_ESTIMATED_DISTURBANCES)
+    diagnostics = arrays.get(TOPIC_CONTROLLER_DIAGNOSTICS)
+    return Trace(
+        time=stamps * 1e-9, joint_names=list(names),
+        position=joints.fields['position'][:k], velocity=joints.fields['velocity'][:k],
+        current=arrays[TOPIC_MOTOR_STATES][:k, 0, :].copy(),
+        reference=arrays[TOPIC_REFERENCE][:k], command=arrays[TOPIC_COMMANDS][:k],
+        true_disturbance=arrays[TOPIC_TRUE_DISTURBANCES][:k],
+        estimated_disturbance=None if estimate is None else estimate[:k],
+        diagnostics=None if diagnostics is None else diagnostics[:k],
+        diagnostic_labels=labels, scenario=scenario, controller=controller)
+
+
+def sample_period_of(data):
+    """The sample period in s: the step of the /joint_states stamps (uniform, checked)."""
+    period_ns = _check_stamps(data[TOPIC_JOINT_STATES].fields['stamp_ns'], TOPIC_JOINT_STATES)
+    return period_ns * 1e-9
