@@ -139,9 +139,9 @@ def _figure(rows, columns, panel_height=2.2, panel_width=None, sharex=True):
     drawing itself for a 14-panel figure.
     """
     width = (panel_width or (9.0 if columns == 1 else 5.0)) * columns
-    height = max(panel_height * rows, 3.0) + 1.0
+    height = max(panel_height * rows + 1.0, 3.2)
     figure = Figure(figsize=(width, height), dpi=DPI)
-    left, right, top, bottom = 1.0, 0.25, 0.8, 0.55
+    left, right, top, bottom = 1.0, 0.25, 0.65, 0.55
     figure.subplots_adjust(left=left / width, right=1.0 - right / width,
                            top=1.0 - top / height, bottom=bottom / height,
                            hspace=0.35 if sharex else 0.45, wspace=0.28)

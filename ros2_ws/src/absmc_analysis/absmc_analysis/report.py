@@ -433,8 +433,8 @@ def make_figures(trace, out_dir, window_start=None, observer_used=True, jobs=1):
                      else f'signal_{index}')
             title = plots.DIAGNOSTIC_TITLES.get(label, (label, ''))[0]
             figures.append((f'Controller signal: {title}', f'diagnostic_{label}.png',
-                            lambda p, i=index: plots.plot_diagnostic(trace, p, i,
-                                                                     window_start)))
+                            lambda p, i=index, t=title: plots.plot_diagnostic(
+                                trace, p, i, window_start, f'{t} ({name})')))
     if has_cartesian(trace):
         arms = plots.arm_labels(trace.ee_position.shape[1])
         figures.append(('End-effector path', 'ee_path.png',
