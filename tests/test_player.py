@@ -38,8 +38,12 @@ TOPICS = {'/clock': Clock, '/joint_states': JointState,
           '/motor_voltage_controller/commands': Float64MultiArray}
 
 
-def write_bag(path, samples=40, period_ns=1_000_000, start_ns=2_000_000_000):
+def write_bag(path, samples=40, period_ns=1_000_000, start_ns=2_000_000_000,
+              first_command_log_ns=None):
     """A small run: /clock, /joint_states and commands per sample, logged at t_k.
+
+    first_command_log_ns: log time of the first command instead (the recorder logs a
+    message that arrives before any stamp at its receive time).
 
     Returns
     -------
@@ -80,7 +84,10 @@ def write_bag(path, samples=40, period_ns=1_000_000, start_ns=2_000_000_000):
         }
         for topic, (message, msgtype) in messages.items():
             data = bytes(store.serialize_cdr(message, msgtype))
-            writer.write(connections[topic], t_ns, data)
+            log_ns = t_ns
+            if k == 0 and topic.endswith('commands') and first_command_log_ns is not None:
+                log_ns = first_command_log_ns
+            writer.write(connections[topic], log_ns, data)
             written[topic].append(data)
     writer.close()
     return written
@@ -188,6 +195,20 @@ def test_rate_scales_the_recorded_timing(ros_context, tmp_path):
     span = times[-1] - times[0]
     assert span >= 0.2 - 0.01, span
     assert span < 1.0, span
+
+
+def test_a_log_time_jump_restarts_the_timeline(ros_context, tmp_path):
+    # The first command logged at wall-clock receive time, decades after the sample stamps:
+    # neither waited for nor a reason to play the rest without timing.
+    path = tmp_path / 'jump'
+    written = write_bag(path, samples=21, period_ns=20_000_000,
+                        first_command_log_ns=1_797_000_000_000_000_000)
+    listener, player = play(ros_context, path, rate=1.0, delay=0.5)
+    assert player.rebased == 1          # the outlier; the next message returns to t_0's
+    for topic in TOPICS:
+        assert listener.received[topic] == written[topic], topic
+    times = listener.times['/clock']
+    assert times[-1] - times[0] >= 0.4 - 0.01
 
 
 def test_as_fast_as_possible_ignores_the_timing(ros_context, tmp_path):

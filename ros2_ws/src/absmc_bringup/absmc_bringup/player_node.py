@@ -3,7 +3,7 @@
 Usage::
 
     ros2 run absmc_bringup player BAG [--topics T ...] [--rate R | --as-fast-as-possible]
-        [--loop] [--delay S]
+        [--loop] [--delay S] [--max-gap S]
 
 BAG is a rosbag2 directory (MCAP storage, as the recorder writes it), its metadata.yaml or
 a bare .mcap file; it is read without ROS (:func:`absmc_analysis.bag_reader.open_bag`
@@ -18,7 +18,12 @@ the CDR bytes recorded (rclpy publishers accept serialized bytes), so nothing is
 - messages go out in file order (the order the recorder received them, which keeps every
   topic's order) at their recorded log times: message m is due ``(log_m - log_0) / rate``
   after the start of playback (immediately with ``--as-fast-as-possible``; a message
-  whose log time lies before an earlier one's is published at once);
+  whose log time lies before an earlier one's is published at once). A jump in the log
+  times, more than 1 s back or more than ``--max-gap`` (60 s) ahead of the previous
+  message's, starts a new timeline at that message instead of being waited for; a later
+  message that fits the timeline before the jump returns to it. So an isolated outlier
+  (the recorder logs a message that arrives before the first sample stamp at its receive
+  time, decades after the sim-time stamps) does not disturb the timing;
 - /clock is just one of the recorded topics: the recorded clock is republished as it was,
   so nodes on ``use_sim_time`` follow the recording's sim time.
 
@@ -48,6 +53,8 @@ from absmc_common.ros_node import make_executor
 
 PROG = 'player'
 DEFAULT_DEPTH = 100
+DEFAULT_MAX_GAP = 60.0              # s of log time: a longer gap between messages is skipped
+REBASE_BACKWARD_NS = 1_000_000_000  # a log time this far before the previous restarts timing
 _INFINITE_NS = 2**63 - 1
 _NS_PER_S = 1_000_000_000
 
@@ -248,6 +255,9 @@ class PlayerNode(Node):
         Start again at the end.
     delay : float
         Wait before the first message, in s (wall clock).
+    max_gap : float
+        Longest wait between two messages, in s of log time; a longer gap (or a log time
+        more than 1 s before the previous one) starts a new timeline (module docstring).
     **kwargs
         For rclpy.node.Node (context, ...).
 
@@ -257,10 +267,15 @@ class PlayerNode(Node):
         Done with the exit code (0) after the last message, or 1 when publishing failed.
     published : dict
         Topic -> messages published.
+    rebased : int
+        How many new timelines jumps in the log times started.
     """
 
-    def __init__(self, bag, topics=None, rate=1.0, loop=False, delay=0.0, **kwargs):
+    def __init__(self, bag, topics=None, rate=1.0, loop=False, delay=0.0,
+                 max_gap=DEFAULT_MAX_GAP, **kwargs):
         super().__init__(PROG, **kwargs)
+        if not max_gap > 0.0:
+            raise PlayerError(f'max_gap must be > 0 s, got {max_gap!r}')
         if rate is not None and not rate > 0.0:
             raise PlayerError(f'rate must be > 0, got {rate!r}')
         if not delay >= 0.0:
@@ -269,6 +284,8 @@ class PlayerNode(Node):
         self.rate = rate
         self.loop = loop
         self.delay = delay
+        self.max_gap = max_gap
+        self.rebased = 0
         self.finished = Future()
         self.published = {topic: 0 for topic in self.bag.topics}
         self.failed = None
@@ -306,15 +323,33 @@ class PlayerNode(Node):
         published = self.published
         scale = None if self.rate is None else 1e-9 / self.rate
         stop = self._stop
-        start = None
-        first_log = None
+        max_gap_ns = int(self.max_gap * _NS_PER_S)
+
+        def fits(timeline, log_ns):
+            last = timeline[2]
+            return last - REBASE_BACKWARD_NS <= log_ns <= last + max_gap_ns
+
+        # A timeline: [wall time of its base (s), log time of its base (ns), last log time].
+        current = saved = None
         for topic, log_ns, data in self.bag.messages():
             if stop.is_set():
                 return
             if scale is not None:
-                if start is None:
-                    start, first_log = time.monotonic(), log_ns
-                wait = start + (log_ns - first_log) * scale - time.monotonic()
+                # A jump in the log times (a message logged at receive time before the first
+                # sample stamp, decades after them; a new recording; a gap longer than
+                # max_gap) starts a new timeline at that message; a message that fits the
+                # timeline before the jump goes back to it, so an isolated outlier costs
+                # nothing.
+                if current is None:
+                    current = [time.monotonic(), log_ns, log_ns]
+                elif not fits(current, log_ns):
+                    if saved is not None and fits(saved, log_ns):
+                        current, saved = saved, current
+                    else:
+                        saved, current = current, [time.monotonic(), log_ns, log_ns]
+                        self.rebased += 1
+                current[2] = log_ns
+                wait = current[0] + (log_ns - current[1]) * scale - time.monotonic()
                 if wait > 0.0 and stop.wait(wait):
                     return
             publishers[topic].publish(data)
@@ -346,7 +381,12 @@ def parse_arguments(argv):
     parser.add_argument('--loop', action='store_true', help='start again at the end')
     parser.add_argument('--delay', type=float, default=0.0, metavar='S',
                         help='wait S seconds before the first message (subscribers match)')
+    parser.add_argument('--max-gap', type=float, default=DEFAULT_MAX_GAP, metavar='S',
+                        help='longest wait between messages in s of log time; longer gaps '
+                        'are skipped (default %(default)g)')
     args = parser.parse_args(argv)
+    if not args.max_gap > 0.0:
+        parser.error(f'--max-gap must be > 0, got {args.max_gap:g}')
     if not args.rate > 0.0:
         parser.error(f'--rate must be > 0, got {args.rate:g}')
     if not args.delay >= 0.0:
@@ -365,7 +405,7 @@ def main(args=None):
     try:
         node = PlayerNode(options.bag, options.topics,
                           None if options.as_fast_as_possible else options.rate,
-                          options.loop, options.delay)
+                          options.loop, options.delay, options.max_gap)
         executor = make_executor()
         executor.add_node(node)
         start = time.monotonic()
@@ -377,8 +417,10 @@ def main(args=None):
             if node.failed:
                 print(f'{PROG}: error: {node.failed}', file=sys.stderr)
             total = sum(node.published.values())
+            jumps = (f' ({node.rebased} jumps in the log times started new timelines)'
+                     if node.rebased else '')
             print(f'{PROG}: published {total} messages on {len(node.published)} topics in '
-                  f'{time.monotonic() - start:.2f} s', flush=True)
+                  f'{time.monotonic() - start:.2f} s{jumps}', flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except AbsmcError as error:
