@@ -63,9 +63,16 @@ def declare_parameters(node, specs):
         range; the message names the node and the parameter.
     """
     where = f'{node.get_name()}: '
-    overrides = {name: parameter.value
-                 for name, parameter in node._parameter_overrides.items()
-                 if not name.startswith(_BUILTIN_PREFIXES)}
+    kinds = {param.name: param.kind for param in specs}
+    overrides = {}
+    for name, parameter in node._parameter_overrides.items():
+        if name.startswith(_BUILTIN_PREFIXES):
+            continue
+        value = parameter.value
+        # rcl cannot type an empty YAML list and hands it over unset: an empty array.
+        if value is None and kinds.get(name, '').endswith('_array'):
+            value = []
+        overrides[name] = value
     values = validate(specs, overrides, where)
     for param in specs:
         value = values[param.name]
