@@ -2,9 +2,11 @@
 # Run one scenario through the node graph, record it, and compute its metrics from the bag.
 #
 #   scripts/run_experiment.sh SCENARIO [--controller C] [--mode lockstep|realtime]
-#                             [--out DIR] [--no-record]
+#                             [--layout processes|container] [--out DIR] [--no-record]
 #
-# Every node is started with `ros2 run ... --ros-args --params-file DIR/params.yaml`.
+# Every node is started with `ros2 run ... --ros-args --params-file DIR/params.yaml`: one
+# process per node (layout processes, the default), or the four control-loop nodes in one
+# graph_container process (layout container) beside the recorder.
 # Ctrl-C, or any node exiting early, stops the whole graph (no orphans), closes the bag and
 # exits non-zero with the reason. Results: DIR/bag (rosbag2, MCAP), DIR/metrics.json,
 # DIR/params.yaml, DIR/logs/*.log.
@@ -12,19 +14,21 @@ set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 usage() {
-  sed -n '2,9p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  sed -n '2,11p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
 }
 
 scenario=''
 controller=''
 mode=''
 out=''
+layout=processes
 record=1
 while [ $# -gt 0 ]; do
   case "$1" in
     --controller) controller=${2:?--controller needs a value}; shift 2 ;;
     --mode) mode=${2:?--mode needs a value}; shift 2 ;;
     --out) out=${2:?--out needs a value}; shift 2 ;;
+    --layout) layout=${2:?--layout needs a value}; shift 2 ;;
     --no-record) record=0; shift ;;
     -h|--help) usage; exit 0 ;;
     -*) echo "run_experiment: unknown option $1" >&2; usage >&2; exit 2 ;;
@@ -39,6 +43,11 @@ if [ -z "$scenario" ]; then
   usage >&2
   exit 2
 fi
+case "$layout" in
+  processes|container) ;;
+  *) echo "run_experiment: unknown layout '$layout'; expected processes or container" >&2
+     exit 2 ;;
+esac
 
 if [ ! -f "$root/ros2_ws/install/setup.bash" ] || [ ! -x "$root/.venv/bin/python" ]; then
   bash "$root/scripts/setup.sh"
@@ -109,10 +118,15 @@ trap 'echo "run_experiment: interrupted" >&2; stop_all; exit 130' INT TERM
 if [ "$record" = 1 ]; then
   start recorder absmc_bringup recorder -p "output:=$out/bag"
 fi
-start ndo_observer ndo_observer ndo_node
-start trajectory_gen trajectory_gen trajectory_node
-start absmc_controller absmc_controller controller_node
-start arm_sim arm_sim arm_sim_node
+if [ "$layout" = container ]; then
+  # arm_sim is the container's last node: the container exits when the run is complete.
+  start arm_sim absmc_bringup graph_container
+else
+  start ndo_observer ndo_observer ndo_node
+  start trajectory_gen trajectory_gen trajectory_node
+  start absmc_controller absmc_controller controller_node
+  start arm_sim arm_sim arm_sim_node
+fi
 
 # The run ends when arm_sim has simulated the duration and exits; any other exit is fatal.
 while kill -0 "${pids[arm_sim]}" 2> /dev/null; do

@@ -24,6 +24,7 @@ setup(
             'report = absmc_analysis.report:main',
             'compare = absmc_analysis.compare:main',
             'reevaluate = absmc_analysis.reevaluate:main',
+            'bag_metrics = absmc_analysis.bag_metrics:main',
         ],
     },
 )

@@ -33,6 +33,7 @@ setup(
             'offline = absmc_bringup.offline:main',
             'recorder = absmc_bringup.recorder_node:main',
             'prepare = absmc_bringup.prepare:main',
+            'graph_container = absmc_bringup.graph_container:main',
             'player = absmc_bringup.player_node:main',
         ],
     },

@@ -15,25 +15,38 @@ def make_executor():
     return EventsExecutor()
 
 
-def run_node(node_class, args=None):
-    """Create node_class(), spin it until shutdown or until it reports itself finished.
+def run_nodes(factories, args=None, label=None):
+    """Create the nodes in order and spin them together until shutdown.
 
-    A configuration error (AbsmcError) at start-up is printed on one line and gives exit
-    code 2; Ctrl-C and an external shutdown end the node cleanly with 0.
+    The run ends on SIGINT, SIGTERM or external shutdown (exit code 0), or when the last
+    node has a ``finished`` future and it completes (its result is the exit code). A
+    configuration error (AbsmcError) at start-up is printed on one line: exit code 2.
+
+    Parameters
+    ----------
+    factories : sequence of callables
+        Node classes (or functions) returning rclpy nodes, created in this order.
+    args : list of str, optional
+        Command-line arguments for rclpy.init.
+    label : str, optional
+        Name used in error messages (default: the first factory's name).
 
     Returns
     -------
     int
         The process exit code.
     """
+    label = label or factories[0].__name__
     rclpy.init(args=args)
-    node = None
+    nodes = []
     code = 0
     try:
-        node = node_class()
+        for factory in factories:
+            nodes.append(factory())
         executor = make_executor()
-        executor.add_node(node)
-        finished = getattr(node, 'finished', None) or Future()
+        for node in nodes:
+            executor.add_node(node)
+        finished = getattr(nodes[-1], 'finished', None) or Future()
         # Short spins: the EventsExecutor does not wake up on shutdown by itself, so a
         # SIGINT or SIGTERM (which shut the context down) is noticed within 0.2 s.
         while rclpy.ok() and not finished.done():
@@ -43,10 +56,15 @@ def run_node(node_class, args=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except AbsmcError as error:
-        print(f'{node_class.__name__}: error: {error}', file=sys.stderr)
+        print(f'{label}: error: {error}', file=sys.stderr)
         code = 2
     finally:
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def run_node(node_class, args=None):
+    """Run one node class as a process (see :func:`run_nodes`)."""
+    return run_nodes([node_class], args)
