@@ -3,7 +3,7 @@
 Every test process gets its own DDS domain (Fast DDS on Linux: ids 0..101 and 215..232 map
 to ports below the ephemeral range), so concurrent runs on one machine never cross-talk.
 The publishers use KEEP_ALL history here, so a missing message can only be the recorder's
-loss; ABSMC_RECORDER_BENCH=1 also runs a throughput check with the graph's depth-100 QoS.
+loss. Throughput at the graph's rate is measured by scripts/bench_loop.sh (recorder drops).
 """
 
 import json
@@ -107,7 +107,7 @@ def test_writer_refusals(tmp_path):
 
 
 # --- the node, over DDS --------------------------------------------------------------------
-rclpy = pytest.importorskip('rclpy')
+import rclpy  # noqa: E402,I100  (after the domain is chosen)
 
 
 @pytest.fixture(scope='module')
@@ -298,30 +298,3 @@ def test_bad_parameters_are_refused_at_start_up(tmp_path):
     process = start_recorder(tmp_path / 'taken')
     out, err = process.communicate(timeout=60)
     assert process.returncode == 2 and 'exists already' in err
-
-
-@pytest.mark.skipif(os.environ.get('ABSMC_RECORDER_BENCH') != '1',
-                    reason='throughput check: set ABSMC_RECORDER_BENCH=1')
-@pytest.mark.parametrize('rate', [1000, 2000, 4000])
-def test_throughput_with_the_graph_qos(context, tmp_path, rate):
-    """8 topics (clock, joint states, 6 arrays), KEEP_LAST 100 publishers, paced at rate Hz."""
-    arrays = [f'/test/array_{i}' for i in range(6)]
-    samples = 3 * rate
-    output = tmp_path / 'bag'
-    process = start_recorder(output, ['/clock', '/joint_states'] + arrays)
-    publisher = SamplePublisher(context, arrays=arrays, depth=100)
-    try:
-        publisher.wait_for_subscribers()
-        elapsed = publisher.publish(samples, rate=rate)
-        publisher.wait_acked()
-        code, out, err = stop(process, signal.SIGINT)
-    finally:
-        if process.poll() is None:
-            process.kill()
-        publisher.destroy()
-    data = read_bag(output)
-    received = sum(len(s) for s in data.series.values())
-    sent = samples * 8
-    print(f'{rate} Hz x 8 topics: {sent / elapsed:.0f} messages/s sent, '
-          f'{received} of {sent} recorded')
-    assert received == sent
