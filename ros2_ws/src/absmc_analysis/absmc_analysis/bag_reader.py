@@ -671,8 +671,8 @@ def align_counts(counts, reference_topic, max_tail):
     return min(counts.values())
 
 
-def read_trace(path, scenario='', controller='', max_tail=2, data=None):
-    """Read a lockstep run from a bag as a Trace (alignment rule: module docstring).
+def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignment='auto'):
+    """Read a run from a bag as a Trace (alignment rule: module docstring).
 
     Parameters
     ----------
@@ -684,6 +684,12 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None):
         Samples by which a topic may fall short of, or exceed, /joint_states at the end.
     data : BagData, optional
         Already read bag (path is then only used in messages).
+    alignment : {'auto', 'order', 'time'}
+        ``order``: the i-th message of every topic is sample i (lockstep runs). ``time``
+        (realtime runs, where a node may skip or repeat samples): each sample takes the
+        newest message of each topic logged at or before its stamp, and the command is the
+        voltage the plant reports having applied (/motor_states, one sample later).
+        ``auto``: order when the counts allow it, else time.
 
     Returns
     -------
@@ -741,6 +747,11 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None):
 
     counts = {TOPIC_JOINT_STATES: len(joints)}
     counts.update({topic: values.shape[0] for topic, values in arrays.items()})
+    if alignment not in ('auto', 'order', 'time'):
+        raise AnalysisError(f'alignment: expected auto, order or time, got {alignment!r}')
+    if alignment == 'time' or (alignment == 'auto' and any(
+            abs(count - counts[TOPIC_JOINT_STATES]) > max_tail for count in counts.values())):
+        return _time_aligned_trace(data, joints, arrays, labels, scenario, controller)
     k = align_counts(counts, TOPIC_JOINT_STATES, max_tail)
     cut = {topic: count - k for topic, count in counts.items() if count != k}
     if cut:
@@ -759,6 +770,35 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None):
         estimated_disturbance=None if estimate is None else estimate[:k],
         diagnostics=None if diagnostics is None else diagnostics[:k],
         diagnostic_labels=labels, scenario=scenario, controller=controller)
+
+
+def _time_aligned_trace(data, joints, arrays, labels, scenario, controller):
+    """A Trace whose samples take each topic's newest message logged by their stamp."""
+    stamps = joints.fields['stamp_ns']
+    aligned = {}
+    for topic, values in arrays.items():
+        log = data[topic].log_time_ns
+        index = np.clip(np.searchsorted(log, stamps, side='right') - 1, 0, log.size - 1)
+        aligned[topic] = values[index]
+    # Motor states are published with the sample, so they align exactly: row 1 of sample
+    # k + 1 is the voltage applied over [t_k, t_k+1]; the last sample keeps the command held.
+    motors = arrays[TOPIC_MOTOR_STATES]
+    if motors.shape[0] != stamps.size:
+        raise AnalysisError(f'{TOPIC_MOTOR_STATES} has {motors.shape[0]} messages but '
+                            f'{TOPIC_JOINT_STATES} has {stamps.size}: both come from arm_sim '
+                            'with every sample, so the bag lost messages')
+    command = np.vstack((motors[1:, 1, :], aligned[TOPIC_COMMANDS][-1:]))
+    _warn(data.warnings, f'bag {str(data.source.path)!r}: topics have different counts '
+          '(a realtime run): samples aligned by log time, command = the applied voltage')
+    estimate = aligned.get(TOPIC_ESTIMATED_DISTURBANCES)
+    diagnostics = aligned.get(TOPIC_CONTROLLER_DIAGNOSTICS)
+    return Trace(
+        time=stamps * 1e-9, joint_names=list(joints.names), position=joints.fields['position'],
+        velocity=joints.fields['velocity'], current=motors[:, 0, :].copy(),
+        reference=aligned[TOPIC_REFERENCE], command=command,
+        true_disturbance=aligned[TOPIC_TRUE_DISTURBANCES], estimated_disturbance=estimate,
+        diagnostics=diagnostics, diagnostic_labels=labels, scenario=scenario,
+        controller=controller)
 
 
 def sample_period_of(data):

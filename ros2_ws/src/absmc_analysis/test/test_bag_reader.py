@@ -229,7 +229,25 @@ def test_counts_apart_by_more_than_the_tail_are_an_error(tmp_path):
     path = write_bag(tmp_path / 'bag', run, counts={'/reference': 40})
     with pytest.raises(AnalysisError, match='/reference has 40 messages but /joint_states has '
                                             '50: more than 2 apart'):
-        read_trace(path)
+        read_trace(path, alignment='order')
+
+
+def test_unequal_counts_are_aligned_by_log_time(tmp_path):
+    # A realtime run: a topic may skip samples; each sample takes the newest message logged
+    # at or before its stamp, and the command is the applied voltage the plant reports.
+    run = synthetic_run(50)
+    path = write_bag(tmp_path / 'bag', run, skip=('/reference', 20))
+    trace = read_trace(path, alignment='time')
+    np.testing.assert_array_equal(trace.reference[20], run['reference'][19])
+    np.testing.assert_array_equal(trace.reference[:20], run['reference'][:20])
+    np.testing.assert_array_equal(trace.reference[21:], run['reference'][21:])
+    np.testing.assert_array_equal(trace.command[:-1], run['motor'][1:, 1, :])
+    np.testing.assert_array_equal(trace.command[-1], run['command'][-1])
+    short = write_bag(tmp_path / 'short', run, counts={'/reference': 40})
+    with pytest.raises(AnalysisError, match='more than 2 apart'):
+        read_trace(short, alignment='order')
+    held = read_trace(short)  # auto: counts too far apart for order, so by time
+    np.testing.assert_array_equal(held.reference[40:], np.repeat(run['reference'][39:40], 10, 0))
 
 
 def test_a_missing_sample_stamp_is_an_error(tmp_path):
