@@ -1,5 +1,10 @@
 """The player node: a bag written here (rosbags Writer, rosbag2 version 9, MCAP) is played
-into subscribers spun in this process; every message must arrive, in order, as recorded."""
+into subscribers spun in this process; every message must arrive, in order, as recorded.
+
+And the whole chain on a bag recorded from the node graph (lockstep, in one process, with
+the recorder): the report's metrics equal the offline runner's, the observer replay with
+the recorded gains reproduces the graph observer's estimates, and the player plays it back
+byte for byte with the recorded /clock."""
 
 import os
 import signal
@@ -307,3 +312,85 @@ def test_sigint_stops_a_looping_player(bag):
     out, err = process.communicate(timeout=10)
     assert process.returncode == 0, err
     assert 'Traceback' not in err
+
+
+# --- a bag recorded from the graph ---------------------------------------------------------
+def record_graph_run(tmp_path, duration=1.5):
+    """paper_sim (absmc) for duration s through the lockstep graph and the recorder.
+
+    Returns
+    -------
+    tuple
+        (scenario, bag path).
+    """
+    from rclpy.parameter import Parameter
+
+    from absmc_bringup.prepare import prepare
+    from absmc_bringup.recorder_node import RecorderNode
+    from absmc_controller.controller_node import ControllerNode
+    from arm_sim.arm_sim_node import ArmSimNode
+    from ndo_observer.ndo_node import NdoNode
+    from trajectory_gen.trajectory_node import TrajectoryNode
+
+    scenario = prepare('paper_sim', tmp_path, controller='absmc', wait_for_subscribers=3)
+    overrides = {'arm_sim': {'duration': duration}, 'experiment': {'evaluation_start': 0.5}}
+    if scenario.nodes['trajectory_gen'].get('circle.center_right') == []:
+        # An empty array parameter reaches a node as an untyped None (trajectory_gen
+        # refuses it); the sine trajectory does not use the circle.
+        overrides['trajectory_gen'] = {'circle.center_right': [0.4, -0.2, 0.3]}
+    scenario = scenario.with_overrides(overrides)
+    params = scenario.write_parameter_file(tmp_path / 'params.yaml')
+    bag = tmp_path / 'bag'
+    context = rclpy.Context()
+    rclpy.init(args=['--ros-args', '--params-file', str(params)], context=context)
+    try:
+        nodes = [node_class(context=context)
+                 for node_class in (NdoNode, TrajectoryNode, ControllerNode)]
+        recorder = RecorderNode(context=context, parameter_overrides=[
+            Parameter('output', value=str(bag)), Parameter('use_sim_time', value=True)])
+        arm = ArmSimNode(context=context)
+        executor = EventsExecutor(context=context)
+        for node in nodes + [recorder, arm]:
+            executor.add_node(node)
+        executor.spin_until_future_complete(arm.finished, timeout_sec=120.0)
+        assert arm.finished.done() and arm.finished.result() == 0
+        samples = int(round(duration / scenario.sample_period))
+        deadline = time.monotonic() + 20.0
+        while time.monotonic() < deadline and min(
+                recorder.recording.counts().values()) < samples:
+            executor.spin_once(timeout_sec=0.05)
+        for node in nodes + [recorder, arm]:
+            node.destroy_node()                      # the recorder closes the bag
+    finally:
+        rclpy.try_shutdown(context=context)
+    return scenario, bag
+
+
+def test_graph_recorded_bag_report_replay_and_playback(ros_context, tmp_path):
+    from absmc_analysis import reevaluate, report
+    from absmc_bringup import offline
+
+    scenario, bag = record_graph_run(tmp_path)
+    # Report: the metrics of the recorded run are the offline runner's.
+    document, run, _, _ = report.report(bag, tmp_path / 'report', controller='absmc',
+                                        evaluation_start=0.5, jobs=1)
+    expected = offline.metrics_document(offline.run(scenario), scenario, 'offline')
+    assert document['window'] == expected['window']
+    for key, value in expected['per_joint']['joint_1'].items():
+        got = document['per_joint']['joint_1'][key]
+        assert got == (None if value is None else pytest.approx(value, rel=1e-9,
+                                                                abs=1e-12)), key
+    # Observer replay with the recorded gains: the graph observer's estimates.
+    result = reevaluate.reevaluate(run, scenario.nodes['ndo_observer'])
+    assert max(result.max_abs_difference) <= 1e-12
+    # Playback: every recorded message, in order.
+    recorded = RecordedBag(bag)
+    expected_bytes = {}
+    for topic, _, data in recorded.messages():
+        expected_bytes.setdefault(topic, []).append(data)
+    listener, player = play(ros_context, bag, rate=None, delay=0.5,
+                            topics=list(TOPICS))
+    for topic in TOPICS:
+        assert listener.received[topic] == expected_bytes[topic], topic
+    clock = [clock_ns(data) for data in listener.received['/clock']]
+    assert clock == sorted(clock) and clock[0] == 0

@@ -38,6 +38,7 @@ import multiprocessing
 import os
 from pathlib import Path
 import sys
+import threading
 import time
 import warnings
 import zipfile
@@ -400,7 +401,8 @@ def make_figures(trace, out_dir, window_start=None, observer_used=True, jobs=1):
     observer_used : bool
         False notes on the disturbance figures that the controller ignored the estimate.
     jobs : int
-        Worker processes rendering figures (forked; 1 renders in this process).
+        Worker processes rendering figures (forked, when :func:`fork_is_safe`; else, or
+        with 1, the figures are rendered in this process).
 
     Returns
     -------
@@ -446,7 +448,7 @@ def make_figures(trace, out_dir, window_start=None, observer_used=True, jobs=1):
                                                       trace.ee_reference, p, window_start,
                                                       arms)))
     jobs = max(1, min(int(jobs or 1), len(figures)))
-    if jobs > 1 and 'fork' in multiprocessing.get_all_start_methods():
+    if jobs > 1 and fork_is_safe():
         # Rendering is matplotlib-bound; forked workers inherit the trace (copy-on-write,
         # nothing pickled but the figure's index).
         global _PENDING
@@ -463,6 +465,17 @@ def make_figures(trace, out_dir, window_start=None, observer_used=True, jobs=1):
 
 
 _PENDING = None
+
+
+def fork_is_safe():
+    """Whether figure workers may be forked from this process.
+
+    Not when other Python threads run or the ROS middleware is loaded (rclpy: DDS threads
+    hold locks that a forked child inherits locked; a test that had spun nodes deadlocked
+    in a worker). The report's own process loads neither.
+    """
+    return ('fork' in multiprocessing.get_all_start_methods()
+            and threading.active_count() == 1 and 'rclpy' not in sys.modules)
 
 
 def _draw_pending(index):

@@ -4,6 +4,8 @@ written from it the way the graph publishes the run."""
 
 import json
 import struct
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -182,13 +184,24 @@ def test_report_of_a_results_directory_takes_its_window(runs, capsys, tmp_path):
 
 
 def test_report_in_parallel_writes_the_same_figures(runs, tmp_path):
+    # In a process of its own: this one may hold the ROS middleware's threads (other tests
+    # spin nodes), and then report renders in-process instead of forking workers.
     serial = report.report(runs['absmc'], tmp_path / 'serial', jobs=1)
-    parallel = report.report(runs['absmc'], tmp_path / 'parallel', jobs=2)
-    assert serial[0] == parallel[0]
+    result = subprocess.run([sys.executable, '-m', 'absmc_analysis.report', str(runs['absmc']),
+                             '--out', str(tmp_path / 'parallel'), '--jobs', '2'],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    with open(tmp_path / 'parallel' / 'metrics.json', encoding='utf-8') as stream:
+        assert json.load(stream) == serial[0]
     names = sorted(p.name for p in (tmp_path / 'serial').glob('*.png'))
     assert names == sorted(p.name for p in (tmp_path / 'parallel').glob('*.png'))
     for name in names:
         assert_png(tmp_path / 'parallel' / name)
+
+
+def test_no_fork_once_the_middleware_is_loaded(monkeypatch):
+    monkeypatch.setitem(sys.modules, 'rclpy', object())
+    assert not report.fork_is_safe()
 
 
 def test_report_of_a_bag_equals_the_trace(runs, run_bag, capsys, tmp_path):
