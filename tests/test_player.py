@@ -333,12 +333,8 @@ def record_graph_run(tmp_path, duration=1.5):
     from trajectory_gen.trajectory_node import TrajectoryNode
 
     scenario = prepare('paper_sim', tmp_path, controller='absmc', wait_for_subscribers=3)
-    overrides = {'arm_sim': {'duration': duration}, 'experiment': {'evaluation_start': 0.5}}
-    if scenario.nodes['trajectory_gen'].get('circle.center_right') == []:
-        # An empty array parameter reaches a node as an untyped None (trajectory_gen
-        # refuses it); the sine trajectory does not use the circle.
-        overrides['trajectory_gen'] = {'circle.center_right': [0.4, -0.2, 0.3]}
-    scenario = scenario.with_overrides(overrides)
+    scenario = scenario.with_overrides({'arm_sim': {'duration': duration},
+                                        'experiment': {'evaluation_start': 0.5}})
     params = scenario.write_parameter_file(tmp_path / 'params.yaml')
     bag = tmp_path / 'bag'
     context = rclpy.Context()
