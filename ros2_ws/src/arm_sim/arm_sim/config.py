@@ -44,6 +44,12 @@ PARAMETERS = (
               'kg*m^2', low=0.0),
         Param('dual_arm.urdf', '', 'URDF of the dual arm; empty for the shipped '
               'urdf/dual_arm.urdf (plant_type dual_arm)'),
+        Param('box.mass', 0.0, 'mass of a box held rigidly between the two hands from t = 0, '
+              'welded to both (plant_type dual_arm); 0: no box', 'kg', low=0.0),
+        Param('box.size', [0.2, 0.2, 0.36], 'edges of the box along the x, y, z axes of the '
+              'left hand frame (z: from the left palm to the right one); its centre is '
+              'midway between the tool flanges of the initial posture (plant_type dual_arm)',
+              'm', low=1e-6),
     ]
 )
 

@@ -61,11 +61,35 @@ relative to the nominal model, q''_true - (a*i - b*dq + c*sin(q)), with q''_true
 acceleration from the dynamics at the sample, (M + A)^-1*(n*Kt*i - B*dq + torque - h) + d2
 (exact at t_k, not a finite difference over the last sample; joint-limit constraint forces
 are not included); D3 = -d3/L.
+
+Carried box (``box_mass`` > 0, the paper's experiment 3). A solid box of that mass is held
+rigidly between the two hands from t = 0: its centre at the midpoint of the two tool
+flanges of the initial posture, its axes those of the left hand frame (size along them,
+the z axis from the left palm to the right one). It is welded to the left hand as a fixed
+link of the robot (``box`` on ``left_ee``, added to a copy of the URDF), so M, C and G of
+both PyBullet clients include it, and welded to the right hand by a closure constraint: the
+right flange and its initial pose relative to the box must coincide (6 equations,
+J*q'' = c, with c the relative bias acceleration -J'*q' and a Baumgarte term
+-2*zeta*omega*e' - omega²*e that holds the drift e at the level of the integration error).
+The plant solves the closed-chain dynamics itself, with the armature::
+
+    (M + A)*(q'' - d2) = tau - h + J^T*lambda,    J*q'' = c
+
+(lambda: the weld's wrench on the right hand, force at the right flange and torque, world
+frame), then applies lambda physically in PyBullet (applyExternalForce/Torque on the right
+hand, the opposite on the box) together with tau' = h + M*q'' - J^T*lambda, so that
+PyBullet's step reproduces q'' and its wrist sensors read the hand and box loads. A
+PyBullet point-to-point or fixed constraint (createConstraint) would act with M instead of
+M + A (PyBullet does not know the armature, which is 17 times the link inertia at joint
+7), which is why the weld is solved here. The weld never breaks: it has no force limit.
 """
 
 from collections import namedtuple
 from dataclasses import dataclass
 import math
+import os
+import shutil
+import tempfile
 
 import numpy as np
 import pybullet
@@ -86,6 +110,12 @@ NOMINAL_POSTURE = 'ready'
 INERTIA_SHAPES = ('disc', 'sphere')
 # Links whose inertia may change: the arm links and the hands.
 MOVING_LINKS = robot_model.ARM_LINK_NAMES + tuple(robot_model.EE_LINKS[s] for s in SIDES)
+# The carried box: a link welded to the left hand, closed to the right hand by a constraint.
+BOX_LINK = 'box'
+BOX_JOINT = 'box_joint'
+BOX_SIZE = (0.2, 0.2, 0.36)     # m along the left hand frame's x, y, z (z: palm to palm)
+WELD_FREQUENCY = 200.0          # rad/s: Baumgarte stabilisation of the weld, critically damped
+JACOBIAN_STEP = 1e-4            # s: difference of J along q' for the bias J'*q'
 
 Pose = namedtuple('Pose', ('position', 'orientation'))
 Pose.__doc__ = 'A frame: position (3,) in m and unit quaternion (x, y, z, w).'
@@ -198,6 +228,140 @@ def split_disturbance_specs(specs):
         words = text.split()
         (inertia if len(words) > 1 and words[1] == 'inertia' else channels).append(text)
     return channels, inertia
+
+
+# --- the carried box ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class Box:
+    """A solid box held rigidly between the hands.
+
+    Parameters
+    ----------
+    mass : float
+        In kg, > 0.
+    size : tuple of float
+        Edge lengths in m along the left hand frame's x, y, z axes.
+    """
+
+    mass: float
+    size: tuple = BOX_SIZE
+
+    def inertia(self):
+        """Principal moments of inertia (x, y, z) about the centre in kg·m²."""
+        a, b, c = self.size
+        m = self.mass / 12.0
+        return (m * (b * b + c * c), m * (a * a + c * c), m * (a * a + b * b))
+
+
+def _box_urdf(urdf_text, box, xyz):
+    """The URDF text with the box as a fixed link on the left hand, centre at xyz (m)."""
+    ixx, iyy, izz = box.inertia()
+    size = ' '.join(f'{v:.10g}' for v in box.size)
+    origin = ' '.join(f'{v:.10g}' for v in xyz)
+    shape = (f'      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
+             f'      <geometry><box size="{size}"/></geometry>\n')
+    text = (f'  <link name="{BOX_LINK}">\n'
+            '    <inertial>\n      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
+            f'      <mass value="{box.mass:.10g}"/>\n'
+            f'      <inertia ixx="{ixx:.10g}" ixy="0" ixz="0" iyy="{iyy:.10g}" iyz="0" '
+            f'izz="{izz:.10g}"/>\n    </inertial>\n'
+            f'    <visual>\n{shape}      <material name="box_brown">'
+            '<color rgba="0.62 0.42 0.2 1"/></material>\n    </visual>\n'
+            f'    <collision>\n{shape}    </collision>\n  </link>\n'
+            f'  <joint name="{BOX_JOINT}" type="fixed">\n'
+            f'    <parent link="{robot_model.EE_LINKS["left"]}"/>\n'
+            f'    <child link="{BOX_LINK}"/>\n'
+            f'    <origin xyz="{origin}" rpy="0 0 0"/>\n  </joint>\n')
+    end = urdf_text.rindex('</robot>')
+    return urdf_text[:end] + text + urdf_text[end:]
+
+
+def _flange_poses(urdf_path, q):
+    """World poses (position, quaternion) of both tool flanges at q, {side: (p, o)}."""
+    client = pybullet.connect(pybullet.DIRECT)
+    if client < 0:
+        raise ArmSimError('could not connect to a PyBullet DIRECT server')
+    try:
+        body, joints, links = _load_robot(
+            urdf_path, client,
+            pybullet.URDF_IGNORE_VISUAL_SHAPES | pybullet.URDF_IGNORE_COLLISION_SHAPES)
+        for k, name in enumerate(JOINT_NAMES):
+            pybullet.resetJointState(body, joints[name][0], q[k], 0.0, physicsClientId=client)
+        poses = {}
+        for side in SIDES:
+            state = pybullet.getLinkState(body, links[robot_model.EE_LINKS[side]],
+                                          computeForwardKinematics=True,
+                                          physicsClientId=client)
+            poses[side] = _link_frame(state)
+        return poses
+    finally:
+        pybullet.disconnect(physicsClientId=client)
+
+
+def _quaternion_multiply(a, b):
+    """Hamilton product a*b of quaternions (x, y, z, w)."""
+    ax, ay, az, aw = (float(v) for v in a)
+    bx, by, bz, bw = (float(v) for v in b)
+    return np.array((aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz))
+
+
+def _rotation_vector(quaternion):
+    """Rotation vector (axis times angle, rad) of a unit quaternion (x, y, z, w)."""
+    v = np.asarray(quaternion[:3], float)
+    w = float(quaternion[3])
+    if w < 0.0:
+        v, w = -v, -w
+    norm = float(np.linalg.norm(v))
+    if norm < 1e-12:
+        return 2.0 * v
+    return 2.0 * math.atan2(norm, w) / norm * v
+
+
+def _quaternion_conjugate(quaternion):
+    x, y, z, w = quaternion
+    return np.array((-x, -y, -z, w))
+
+
+def _rotate(quaternion, vector):
+    """Vector (3,) rotated by a unit quaternion (x, y, z, w), double precision."""
+    x, y, z, w = (float(v) for v in quaternion)
+    vx, vy, vz = (float(v) for v in vector)
+    # v + 2*u x (u x v + w*v), u = (x, y, z)
+    cx, cy, cz = y * vz - z * vy + w * vx, z * vx - x * vz + w * vy, x * vy - y * vx + w * vz
+    return np.array((vx + 2.0 * (y * cz - z * cy), vy + 2.0 * (z * cx - x * cz),
+                     vz + 2.0 * (x * cy - y * cx)))
+
+
+def _compose(a, b):
+    """Frame a*b of two frames (position (3,), quaternion (4,))."""
+    return a[0] + _rotate(a[1], b[0]), _quaternion_multiply(a[1], b[1])
+
+
+def _invert(frame):
+    """Inverse of a frame (position (3,), quaternion (4,))."""
+    conjugate = _quaternion_conjugate(frame[1])
+    return -_rotate(conjugate, frame[0]), conjugate
+
+
+def _link_frame(state):
+    """A link's (URDF) frame from a getLinkState result, in double precision.
+
+    getLinkState reports the link frame (entries 4, 5) in single precision (steps of 3e-8 m)
+    but the centre-of-mass frame (entries 0, 1) in double: compose the link frame from the
+    latter and the local inertial frame (entries 2, 3, constant).
+    """
+    orientation = _quaternion_multiply(state[1], _quaternion_conjugate(state[3]))
+    orientation /= math.sqrt(float(orientation @ orientation))
+    return np.array(state[0], float) - _rotate(orientation, state[2]), orientation
+
+
+Weld = namedtuple('Weld', ('wrench', 'jacobian', 'right_point', 'box_point'))
+Weld.__doc__ = ('The box weld at a step: wrench (6,) on the right hand (N, N·m, world), '
+                'its Jacobian (6, 14) and the world points (3,) where it acts on the right '
+                'hand and on the box.')
 
 
 # --- rigid-body queries ------------------------------------------------------------------
@@ -384,13 +548,20 @@ class DualArmPlant:
         Gravitational acceleration in m/s², along -z of the world (= torso) frame.
     solver_iterations : int
         PyBullet's numSolverIterations (joint-limit constraints only).
+    box_mass : float
+        Mass in kg of a box held rigidly between the hands from t = 0 (see the module
+        documentation); 0: no box.
+    box_size : tuple of float
+        The box's edges in m along the left hand frame's x, y, z axes at the initial
+        posture; its centre is midway between the two tool flanges.
     """
 
     def __init__(self, model, disturbances, initial_state, period_ns, substeps=2,
                  armature=None, inertia_changes=(), urdf_path=None, gravity=GRAVITY,
-                 solver_iterations=SOLVER_ITERATIONS):
+                 solver_iterations=SOLVER_ITERATIONS, box_mass=0.0, box_size=BOX_SIZE):
         self._client = None
         self._rigid = None
+        self._box_directory = None
         if int(substeps) < 1:
             raise ArmSimError(f'substeps must be >= 1, got {substeps!r}')
         n = len(JOINT_NAMES)
@@ -421,8 +592,17 @@ class DualArmPlant:
         self._sub_ns = [self.period_ns * k // self.substeps for k in range(self.substeps)]
         self._decay = np.exp(-model.r_over_l * self._h)
         self._needs_model = bool(np.any(self.armature > 0.0)) or disturbances.has('d2')
-        self._rigid = _RigidBodyModel(self.urdf_path, gravity, self.inertia_changes)
+        self.box = None
+        self._model_urdf = self.urdf_path
+        if not (math.isfinite(box_mass) and box_mass >= 0.0):
+            raise ArmSimError(f'box mass must be >= 0 kg, got {box_mass!r}')
+        if box_mass > 0.0:
+            self._prepare_box(Box(float(box_mass), tuple(float(v) for v in box_size)),
+                              np.asarray(initial_state, dtype=float)[0])
+        self._rigid = _RigidBodyModel(self._model_urdf, gravity, self.inertia_changes)
         self._connect(gravity, solver_iterations)
+        if self.box is not None:
+            self._connect_box()
         self._preload_inertia_configurations()
         self.step_index = 0
         self._inertia_key = ()
@@ -440,7 +620,7 @@ class DualArmPlant:
         pybullet.setPhysicsEngineParameter(
             numSolverIterations=int(solver_iterations),
             jointFeedbackMode=pybullet.JOINT_FEEDBACK_IN_JOINT_FRAME, physicsClientId=cid)
-        self._body, joints, self._links = _load_robot(self.urdf_path, cid)
+        self._body, joints, self._links = _load_robot(self._model_urdf, cid)
         body = self._body
         self._joints = [joints[name][0] for name in JOINT_NAMES]
         self._ee_joints = {side: joints[robot_model.EE_JOINTS[side]][0] for side in SIDES}
@@ -466,7 +646,121 @@ class DualArmPlant:
         for side in SIDES:
             state = pybullet.getLinkState(body, self._links[robot_model.BASE_LINKS[side]],
                                           computeForwardKinematics=True, physicsClientId=cid)
-            self._base_inverse[side] = pybullet.invertTransform(state[4], state[5])
+            self._base_inverse[side] = _invert(_link_frame(state))
+
+    def _prepare_box(self, box, q):
+        """The URDF with the box on the left hand, and the weld's pose, for posture q."""
+        if len(box.size) != 3 or not all(math.isfinite(v) and v > 0.0 for v in box.size):
+            raise ArmSimError(f'box size must be three lengths > 0 m, got {box.size!r}')
+        if q.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(q)):
+            raise ArmSimError(f'initial_state: expected 14 finite positions, got {q!r}')
+        poses = _flange_poses(self.urdf_path, q)
+        (p_left, o_left), (p_right, o_right) = poses['left'], poses['right']
+        rotation = np.array(pybullet.getMatrixFromQuaternion(o_left)).reshape(3, 3)
+        centre = rotation.T @ (0.5 * (p_right - p_left))      # in the left hand frame
+        with open(self.urdf_path, encoding='utf-8') as stream:
+            text = _box_urdf(stream.read(), box, centre)
+        self._box_directory = tempfile.mkdtemp(prefix='dual_arm_box_')
+        self._model_urdf = os.path.join(self._box_directory, 'dual_arm_box.urdf')
+        with open(self._model_urdf, 'w', encoding='utf-8') as stream:
+            stream.write(text)
+        # The right flange's pose in the box frame: what the weld keeps.
+        box_frame = _compose((p_left, o_left), (centre, np.array((0.0, 0.0, 0.0, 1.0))))
+        self._weld_pose = _compose(_invert(box_frame), (p_right, o_right))
+        self.box = box
+
+    def _connect_box(self):
+        """Link indices and the weld's points in the links' frames."""
+        self._box_link = self._links[BOX_LINK]
+        self._right_ee_link = self._links[robot_model.EE_LINKS['right']]
+        self._needs_model = True
+        # calculateJacobian takes the point in the link (URDF) frame, as measured against
+        # PyBullet's link velocities (tested): the right flange is its frame's origin.
+        self._weld_points = {self._right_ee_link: [0.0, 0.0, 0.0],
+                             self._box_link: list(self._weld_pose[0])}
+        self._jacobian_zeros = [0.0] * len(JOINT_NAMES)
+
+    def _weld_jacobian(self, q):
+        """J (6, 14) of the weld: right flange minus its box point, linear then angular."""
+        body = self._rigid.body(())
+        cid = self._rigid.client
+        q = q.tolist()
+        zeros = self._jacobian_zeros
+        right = pybullet.calculateJacobian(body, self._right_ee_link,
+                                           self._weld_points[self._right_ee_link], q, zeros,
+                                           zeros, physicsClientId=cid)
+        box = pybullet.calculateJacobian(body, self._box_link,
+                                         self._weld_points[self._box_link], q, zeros, zeros,
+                                         physicsClientId=cid)
+        return np.array(right[0] + right[1]) - np.array(box[0] + box[1])
+
+    def _weld_error(self):
+        """Weld drift at PyBullet's current state: (position error (3,) m, rotation vector
+        (3,) rad, right flange point (3,), box point (3,)), world frame."""
+        right, box = (_link_frame(state) for state in pybullet.getLinkStates(
+            self._body, [self._right_ee_link, self._box_link], computeForwardKinematics=True,
+            physicsClientId=self._client))
+        box_point, target = _compose(box, self._weld_pose)
+        right_point = right[0]
+        rotation = _rotation_vector(_quaternion_multiply(right[1],
+                                                         _quaternion_conjugate(target)))
+        return right_point - box_point, rotation, right_point, box_point
+
+    def _constrain(self, matrix, acceleration, q, w):
+        """Closed-chain acceleration with the box weld.
+
+        Parameters
+        ----------
+        matrix : ndarray, shape (14, 14)
+            The matrix multiplying q'' - d2 (M + A, plus the implicit friction term).
+        acceleration : ndarray, shape (14,)
+            q'' without the weld, rad/s².
+        q, w : ndarray, shape (14,)
+            Positions (rad, PyBullet's current state) and velocities (rad/s).
+
+        Returns
+        -------
+        tuple
+            (q'' with the weld's wrench, Weld), or (acceleration, None) without a box.
+        """
+        if self.box is None:
+            return acceleration, None
+        jacobian = self._weld_jacobian(q)
+        # J'*q' by a forward difference along q' (error O(JACOBIAN_STEP*|q'|^3), far below
+        # what the Baumgarte term corrects).
+        bias = (self._weld_jacobian(q + JACOBIAN_STEP * w) - jacobian) @ w / JACOBIAN_STEP
+        position_error, rotation_error, right_point, box_point = self._weld_error()
+        omega = WELD_FREQUENCY
+        target = (-bias - 2.0 * omega * (jacobian @ w)
+                  - omega * omega * np.concatenate((position_error, rotation_error)))
+        mobility = np.linalg.solve(matrix, jacobian.T)               # (M + A)^-1 J^T
+        wrench = np.linalg.solve(jacobian @ mobility, target - jacobian @ acceleration)
+        return acceleration + mobility @ wrench, Weld(wrench, jacobian, right_point, box_point)
+
+    def _apply_weld(self, weld):
+        """Apply the weld's wrench to the right hand and its opposite to the box (one step)."""
+        if weld is None:
+            return
+        cid = self._client
+        force, torque = weld.wrench[:3].tolist(), weld.wrench[3:].tolist()
+        pybullet.applyExternalForce(self._body, self._right_ee_link, force,
+                                    weld.right_point.tolist(), pybullet.WORLD_FRAME,
+                                    physicsClientId=cid)
+        pybullet.applyExternalTorque(self._body, self._right_ee_link, torque,
+                                     pybullet.WORLD_FRAME, physicsClientId=cid)
+        pybullet.applyExternalForce(self._body, self._box_link, [-f for f in force],
+                                    weld.box_point.tolist(), pybullet.WORLD_FRAME,
+                                    physicsClientId=cid)
+        pybullet.applyExternalTorque(self._body, self._box_link, [-f for f in torque],
+                                     pybullet.WORLD_FRAME, physicsClientId=cid)
+
+    @staticmethod
+    def _pybullet_torque(mass, bias, acceleration, weld):
+        """tau' = h + M*q'' - J^T*lambda: PyBullet's step then gives q'' (weld applied)."""
+        tau = bias + mass @ acceleration
+        if weld is not None:
+            tau = tau - weld.jacobian.T @ weld.wrench
+        return tau
 
     def _preload_inertia_configurations(self):
         """Load the rigid-body copies of every configuration met between window edges."""
@@ -502,6 +796,9 @@ class DualArmPlant:
         if self._rigid is not None:
             self._rigid.close()
             self._rigid = None
+        if self._box_directory is not None:
+            shutil.rmtree(self._box_directory, ignore_errors=True)
+            self._box_directory = None
 
     def __enter__(self):
         return self
@@ -556,7 +853,13 @@ class DualArmPlant:
         bias = self._rigid.bias(self._inertia_key, q, v)
         torque, d2 = self._external(t)
         tau = self.model.torque_per_amp * i - self._friction * v + torque
-        acceleration = np.linalg.solve(mass + self._armature_matrix, tau - bias) + d2
+        matrix = mass + self._armature_matrix
+        acceleration = np.linalg.solve(matrix, tau - bias) + d2
+        if self.box is not None:
+            for k, joint in enumerate(self._joints):   # the weld's drift is read from PyBullet
+                pybullet.resetJointState(self._body, joint, q[k], v[k],
+                                         physicsClientId=self._client)
+            acceleration, _ = self._constrain(matrix, acceleration, q, v)
         w = v - 0.5 * self._h * acceleration
         for k, joint in enumerate(self._joints):
             pybullet.resetJointState(self._body, joint, q[k], w[k],
@@ -613,7 +916,8 @@ class DualArmPlant:
         Returns
         -------
         tuple
-            (a in rad/s², the torque tau' in N·m that makes PyBullet's step apply a).
+            (a in rad/s², the torque tau' in N·m that makes PyBullet's step apply a, the
+            box weld (Weld) or None).
         """
         key = self._inertia_key
         mass = self._rigid.mass_matrix(key, q)
@@ -621,21 +925,31 @@ class DualArmPlant:
         torque, d2 = self._external(t)
         drive = self.model.torque_per_amp * i + torque
         # (M + A)*(a - d2) = drive - B*(w + h/2*a) - h(q, w), solved for a - d2:
+        matrix = mass + self._implicit_matrix
         acceleration = np.linalg.solve(
-            mass + self._implicit_matrix,
-            drive - self._friction * (w + 0.5 * self._h * d2) - bias) + d2
-        return acceleration, bias + mass @ acceleration
+            matrix, drive - self._friction * (w + 0.5 * self._h * d2) - bias) + d2
+        acceleration, weld = self._constrain(matrix, acceleration, q, w)
+        return acceleration, self._pybullet_torque(mass, bias, acceleration, weld), weld
 
     def _explicit_torque(self, q, w, v, i, t):
-        """Torque tau' (N·m) to apply to PyBullet at an inner step, v (rad/s) explicit."""
+        """Torque tau' (N·m) to apply to PyBullet at an inner step, v (rad/s) explicit.
+
+        Returns
+        -------
+        tuple
+            (tau', the box weld (Weld) or None).
+        """
         torque, d2 = self._external(t)
         tau = self.model.torque_per_amp * i - self._friction * v + torque
         if not self._needs_model:
-            return tau
+            return tau, None
         key = self._inertia_key
         mass = self._rigid.mass_matrix(key, q)
         bias = self._rigid.bias(key, q, w)
-        return bias + mass @ (np.linalg.solve(mass + self._armature_matrix, tau - bias) + d2)
+        matrix = mass + self._armature_matrix
+        acceleration = np.linalg.solve(matrix, tau - bias) + d2
+        acceleration, weld = self._constrain(matrix, acceleration, q, w)
+        return self._pybullet_torque(mass, bias, acceleration, weld), weld
 
     def step(self, command):
         """Apply the voltage command over one sample and advance to the next sample.
@@ -669,16 +983,17 @@ class DualArmPlant:
         w = self._w
         w_previous = self._w_previous
         q = self._state[0]
-        tau = self._sample[1]
+        _, tau, weld = self._sample
         for sub in range(self.substeps):
             t_ns = t0_ns + self._sub_ns[sub]
             t = ns_to_s(t_ns)
             if sub:
                 self._update_inertia(t_ns)
                 v = 1.5 * w - 0.5 * w_previous         # velocity at t, second order
-                tau = self._explicit_torque(q, w, v, i, t)
+                tau, weld = self._explicit_torque(q, w, v, i, t)
             pybullet.setJointMotorControlArray(body, joints, pybullet.TORQUE_CONTROL,
                                                forces=tau.tolist(), physicsClientId=cid)
+            self._apply_weld(weld)
             pybullet.stepSimulation(physicsClientId=cid)
             w_previous = w
             states = pybullet.getJointStates(body, joints, physicsClientId=cid)
@@ -712,6 +1027,11 @@ class DualArmPlant:
     def gravity_torques(self, q=None):
         """Joint torques in N·m that hold the arms still against gravity at q, shape (14,).
 
+        With a box the load sharing of the closed chain is not unique (any internal wrench
+        of the weld can be added): this returns the torques of the smallest motor currents,
+        min |tau/(n*Kt)| subject to tau = G(q) - J^T*lambda, which share the box between
+        the arms (equally at a mirror-symmetric posture).
+
         Parameters
         ----------
         q : array_like, shape (14,), optional
@@ -719,7 +1039,13 @@ class DualArmPlant:
         """
         self._ensure_open()
         q = self._posture(q)
-        return self._rigid.bias(self._inertia_key, q, np.zeros(self.joint_count))
+        gravity = self._rigid.bias(self._inertia_key, q, np.zeros(self.joint_count))
+        if self.box is None:
+            return gravity
+        jacobian = self._weld_jacobian(q)
+        weight = 1.0 / self.model.torque_per_amp ** 2
+        wrench = np.linalg.solve((jacobian * weight) @ jacobian.T, jacobian @ (weight * gravity))
+        return gravity - jacobian.T @ wrench
 
     def hold_currents(self, q=None):
         """Motor currents in A whose torque n*Kt*i equals :meth:`gravity_torques`, (14,)."""
@@ -739,7 +1065,8 @@ class DualArmPlant:
         dict
             ``{'left': {'world': Pose, 'base': Pose}, 'right': {...}}``: position (3,) in m
             and quaternion (x, y, z, w) of the end-effector frame in the world (= torso)
-            frame and in the arm's base frame (``left_base`` / ``right_base``).
+            frame and in the arm's base frame (``left_base`` / ``right_base``), in double
+            precision (composed from the centre-of-mass frames, see :func:`_link_frame`).
         """
         self._ensure_open()
         states = pybullet.getLinkStates(self._body, self._ee_links,
@@ -747,14 +1074,85 @@ class DualArmPlant:
                                         physicsClientId=self._client)
         poses = {}
         for side, state in zip(SIDES, states):
-            inverse = self._base_inverse[side]
-            position, orientation = pybullet.multiplyTransforms(
-                inverse[0], inverse[1], state[4], state[5])
-            poses[side] = {
-                'world': Pose(np.array(state[4]), np.array(state[5])),
-                'base': Pose(np.array(position), np.array(orientation)),
-            }
+            world = _link_frame(state)
+            base = _compose(self._base_inverse[side], world)
+            poses[side] = {'world': Pose(*world), 'base': Pose(*base)}
         return poses
+
+    def box_pose(self):
+        """Pose of the box's centre in the world frame at the current sample.
+
+        Raises
+        ------
+        ArmSimError
+            Without a box.
+        """
+        self._ensure_open()
+        if self.box is None:
+            raise ArmSimError('the plant carries no box (box mass 0)')
+        state = pybullet.getLinkState(self._body, self._box_link, computeForwardKinematics=True,
+                                      physicsClientId=self._client)
+        return Pose(*_link_frame(state))
+
+    def box_closure(self):
+        """The weld between the box and the right hand at the current sample.
+
+        Returns
+        -------
+        tuple
+            (wrench (6,): force in N at the right flange and torque in N·m that the box
+            exerts on the right hand, world frame, as applied over the coming step;
+            position drift of the weld in m; angular drift in rad).
+
+        Raises
+        ------
+        ArmSimError
+            Without a box.
+        """
+        self._ensure_open()
+        if self.box is None:
+            raise ArmSimError('the plant carries no box (box mass 0)')
+        position_error, rotation_error, _, _ = self._weld_error()
+        return (self._sample[2].wrench.copy(), float(np.linalg.norm(position_error)),
+                float(np.linalg.norm(rotation_error)))
+
+    def render_image(self, width=640, height=480, target=(0.3, 0.0, 0.25), distance=1.6,
+                     yaw=50.0, pitch=-20.0, fov=45.0):
+        """Picture of the robot (and the box) at the current sample, rendered headless.
+
+        PyBullet's software TinyRenderer (ER_TINY_RENDERER, no display or GPU needed), with
+        a camera orbiting ``target``.
+
+        Parameters
+        ----------
+        width, height : int
+            Image size in pixels.
+        target : tuple of float
+            Point looked at, world frame, m.
+        distance : float
+            Camera distance from the target in m.
+        yaw, pitch : float
+            Camera yaw about the world z axis and pitch (negative: from above) in degrees,
+            as pybullet.computeViewMatrixFromYawPitchRoll takes them.
+        fov : float
+            Vertical field of view in degrees.
+
+        Returns
+        -------
+        ndarray, shape (height, width, 3), uint8
+            RGB image.
+        """
+        self._ensure_open()
+        cid = self._client
+        view = pybullet.computeViewMatrixFromYawPitchRoll(list(target), distance, yaw, pitch,
+                                                          0.0, 2, physicsClientId=cid)
+        projection = pybullet.computeProjectionMatrixFOV(fov, width / height, 0.05, 10.0,
+                                                         physicsClientId=cid)
+        image = pybullet.getCameraImage(int(width), int(height), view, projection,
+                                        renderer=pybullet.ER_TINY_RENDERER,
+                                        physicsClientId=cid)[2]
+        return np.reshape(np.asarray(image, dtype=np.uint8), (int(height), int(width), 4))[
+            :, :, :3].copy()
 
     def wrist_wrenches(self, frame='sensor'):
         """Wrenches measured by the wrist force/torque sensors (joints ``<side>_ee_joint``).
@@ -799,7 +1197,7 @@ def build_dual_arm_plant(values, joint_names, period_ns):
 
     Uses ``motor.*``, ``substeps``, ``initial_position``, ``initial_velocity``,
     ``initial_current``, ``disturbances`` (channel terms and inertia changes mixed) and, when
-    present, ``dual_arm.rotor_inertia`` and ``dual_arm.urdf``.
+    present, ``dual_arm.rotor_inertia``, ``dual_arm.urdf``, ``box.mass`` and ``box.size``.
 
     Raises
     ------
@@ -819,4 +1217,6 @@ def build_dual_arm_plant(values, joint_names, period_ns):
                        ('initial_position', 'initial_velocity', 'initial_current')])
     return DualArmPlant(model, disturbances, state, period_ns, substeps=values['substeps'],
                         armature=armature, inertia_changes=inertia,
-                        urdf_path=values['dual_arm.urdf'] or None)
+                        urdf_path=values['dual_arm.urdf'] or None,
+                        box_mass=values.get('box.mass', 0.0),
+                        box_size=tuple(values.get('box.size', BOX_SIZE)))
