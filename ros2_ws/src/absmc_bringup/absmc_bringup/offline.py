@@ -8,6 +8,11 @@ Step order per sample k (``shared/spec/graph.md``):
 4. the controller computes u_k from x_k, the reference and D_hat_k;
 5. the plant applies u_k over [t_k, t_k+1].
 
+With the dual-arm plant the trace also records, at sample k (before step 5, so nothing
+changes the run), each end effector's position in its arm's base frame, the wrist
+wrenches in the world frame and, when a box is carried, its pose and weld; with a Cartesian
+trajectory (one that has ``cartesian_sample(t)``) the end-effector references.
+
 Usage::
 
     ros2 run absmc_bringup offline --scenario paper_sim [--controller pid_rc] --out DIR
@@ -20,6 +25,7 @@ import sys
 
 import numpy as np
 
+from absmc_analysis.metrics import ARM_METRIC_UNITS, ARM_SIDES, BOX_METRIC_UNITS
 from absmc_analysis.metrics import compute_metrics, METRIC_UNITS, Trace
 from absmc_bringup.errors import BringupError
 from absmc_bringup.scenario import Scenario
@@ -67,6 +73,7 @@ def run(scenario, controller_type=None):
     estimate = np.empty((steps, 2, n))
     labels = list(controller.DIAGNOSTIC_LABELS)
     diagnostics = np.empty((steps, len(labels), n))
+    recorder = _CartesianRecorder(plant, trajectory, steps)
 
     q, dq, i = plant.state
     observer.reset(q, dq, i)
@@ -86,6 +93,7 @@ def run(scenario, controller_type=None):
         truth[k] = plant.true_disturbance()
         estimate[k] = d_hat
         diagnostics[k] = controller.diagnostics
+        recorder.record(k, t)
         plant.step(u)
         applied = u
     return Trace(time=time, joint_names=list(names), position=state[:, 0],
@@ -93,13 +101,79 @@ def run(scenario, controller_type=None):
                  command=command, true_disturbance=truth,
                  estimated_disturbance=estimate if controller.uses_observer else None,
                  diagnostics=diagnostics, diagnostic_labels=labels, scenario=scenario.name,
-                 controller=controller_type or scenario.controller_type)
+                 controller=controller_type or scenario.controller_type,
+                 **recorder.arrays())
+
+
+class _CartesianRecorder:
+    """End-effector, wrist and box data of a run, recorded when plant and trajectory have them.
+
+    Parameters
+    ----------
+    plant : object
+        The plant; recorded: ``end_effector_poses()`` (positions in the base frames),
+        ``wrist_wrenches('world')`` and, when ``plant.box`` is set, ``box_pose()`` and
+        ``box_closure()``.
+    trajectory : object
+        Recorded: ``cartesian_sample(t)``, (2, 3) m, when the trajectory has it.
+    steps : int
+        Number of samples K.
+    """
+
+    def __init__(self, plant, trajectory, steps):
+        self.plant = plant
+        self.trajectory = trajectory
+        self.data = {}
+        if hasattr(plant, 'end_effector_poses'):
+            self.data['ee_position'] = np.empty((steps, len(ARM_SIDES), 3))
+        if hasattr(plant, 'wrist_wrenches'):
+            self.data['wrist_wrench'] = np.empty((steps, len(ARM_SIDES), 6))
+        if getattr(plant, 'box', None) is not None:
+            self.data['box_pose'] = np.empty((steps, 7))
+            self.data['box_closure_wrench'] = np.empty((steps, 6))
+            self.data['box_closure_error'] = np.empty((steps, 2))
+        if hasattr(trajectory, 'cartesian_sample'):
+            self.data['ee_reference'] = np.empty((steps, len(ARM_SIDES), 3))
+
+    def record(self, k, t):
+        """Record sample k at time t (s), before the plant steps."""
+        data = self.data
+        if 'ee_position' in data:
+            poses = self.plant.end_effector_poses()
+            for row, side in enumerate(ARM_SIDES):
+                data['ee_position'][k, row] = poses[side]['base'].position
+        if 'wrist_wrench' in data:
+            wrenches = self.plant.wrist_wrenches('world')
+            for row, side in enumerate(ARM_SIDES):
+                data['wrist_wrench'][k, row, :3] = wrenches[side].force
+                data['wrist_wrench'][k, row, 3:] = wrenches[side].torque
+        if 'box_pose' in data:
+            pose = self.plant.box_pose()
+            data['box_pose'][k, :3] = pose.position
+            data['box_pose'][k, 3:] = pose.orientation
+            wrench, position_error, angle_error = self.plant.box_closure()
+            data['box_closure_wrench'][k] = wrench
+            data['box_closure_error'][k] = (position_error, angle_error)
+        if 'ee_reference' in data:
+            data['ee_reference'][k] = self.trajectory.cartesian_sample(t)
+
+    def arrays(self):
+        """The recorded arrays, keyed by Trace field."""
+        return dict(self.data)
 
 
 def metrics_document(trace, scenario, source):
-    """The metrics.json document of a run (schema in the README)."""
-    document = compute_metrics(trace, scenario.experiment['evaluation_start'])
-    return {
+    """The metrics.json document of a run (schema in the README).
+
+    Dual-arm runs add ``per_arm`` (end-effector metrics, with ``per_arm_units``) and, with a
+    carried box, ``box`` (with ``box_units``); see docs/experiments.md.
+    """
+    experiment = scenario.experiment
+    document = compute_metrics(trace, experiment['evaluation_start'],
+                               disturbance_windows=experiment['disturbance_windows'],
+                               recovery_tolerance=experiment['recovery_tolerance'],
+                               waypoint_holds=experiment['waypoint_holds'])
+    result = {
         'scenario': scenario.name,
         'controller': trace.controller,
         'source': source,
@@ -108,6 +182,13 @@ def metrics_document(trace, scenario, source):
         'units': METRIC_UNITS,
         'per_joint': document['per_joint'],
     }
+    if 'per_arm' in document:
+        result['per_arm_units'] = ARM_METRIC_UNITS
+        result['per_arm'] = document['per_arm']
+    if 'box' in document:
+        result['box_units'] = BOX_METRIC_UNITS
+        result['box'] = document['box']
+    return result
 
 
 def write_results(trace, scenario, out_dir, source='offline'):
@@ -133,6 +214,25 @@ def format_summary(document):
             f'max|e| {m["max_error"]:.3e} rad, RMS e {m["rms_error"]:.3e} rad, '
             f'TV(u)/s {m["tv_u_per_s"]:.3g} V/s, max|u| {m["max_abs_u"]:.3g} V, '
             f'NDO D3 rel. RMS error {ndo_text}')
+    for side, m in document.get('per_arm', {}).items():
+        text = (f'{document["scenario"]} {document["controller"]} {side} end effector: '
+                f'RMS {1e3 * m["ee_rms_error_m"]:.3f} mm, max {1e3 * m["ee_max_error_m"]:.3f} mm')
+        if m.get('ee_peak_error_disturbed_m') is not None:
+            times = ', '.join('-' if v is None else f'{v:.3f}' for v in m['recovery_time_s'])
+            text += (f', peak in the disturbance windows '
+                     f'{1e3 * m["ee_peak_error_disturbed_m"]:.3f} mm, recovery times {times} s')
+        if m.get('waypoint_error_max_m') is not None:
+            text += (f', largest error over the {len(m["waypoint_errors_m"])} waypoint holds '
+                     f'{1e3 * m["waypoint_error_max_m"]:.3f} mm')
+        lines.append(text)
+    box = document.get('box')
+    if box:
+        left, right = box['wrist_force_z_mean_n']
+        lines.append(
+            f'{document["scenario"]} {document["controller"]} box: wrist vertical forces '
+            f'{left:.3f} N left, {right:.3f} N right (sum {box["wrist_force_z_sum_mean_n"]:.3f} '
+            f'N), weld drift max {box.get("weld_drift_max_m", float("nan")):.2e} m, weld force '
+            f'max {box.get("weld_force_max_n", float("nan")):.2f} N')
     return '\n'.join(lines)
 
 

@@ -43,3 +43,27 @@ EXPERIMENT_PARAMETERS = [
     Param('evaluation_start', 5.0, 'metrics are computed over t >= evaluation_start', 's',
           low=0.0),
 ]
+
+# Dual arm only (plant_type dual_arm), published by arm_sim at every sample, stamp = sample
+# time. geometry_msgs/PoseStamped: each end effector (the tool flange frame <side>_ee) in its
+# arm's base frame, frame_id left_base / right_base, position m, orientation quaternion.
+TOPIC_LEFT_EE_POSE = '/left_ee/pose'
+TOPIC_RIGHT_EE_POSE = '/right_ee/pose'
+# geometry_msgs/WrenchStamped: the wrench the hand (and what it holds) exerts on the arm at
+# the wrist force/torque sensor, about the flange, in the <side>_ee frame (N, N*m).
+TOPIC_LEFT_WRIST_WRENCH = '/left_wrist/wrench'
+TOPIC_RIGHT_WRIST_WRENCH = '/right_wrist/wrench'
+TOPIC_EE_POSES = {'left': TOPIC_LEFT_EE_POSE, 'right': TOPIC_RIGHT_EE_POSE}
+TOPIC_WRIST_WRENCHES = {'left': TOPIC_LEFT_WRIST_WRENCH, 'right': TOPIC_RIGHT_WRIST_WRENCH}
+
+EXPERIMENT_PARAMETERS += [
+    Param('disturbance_windows', [], 'times at which injected disturbances change, as '
+          'windows [start, end, start, end, ...]: the end-effector metrics report the peak '
+          'error inside the windows and the recovery time after every start and end',
+          's', low=0.0, kind='double_array'),
+    Param('recovery_tolerance', 0.001, 'end-effector position error under which an arm '
+          'counts as recovered after a disturbance change', 'm', low=0.0),
+    Param('waypoint_holds', False, 'Cartesian tasks: report the end-effector error over every '
+          'hold of the reference (every time span in which the hand references stand still: '
+          'the waypoints)'),
+]

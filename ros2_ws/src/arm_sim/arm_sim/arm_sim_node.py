@@ -11,6 +11,7 @@ Usage::
 
 import time
 
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -67,6 +68,22 @@ class ArmSimNode(Node):
         self._motor_values = np.zeros((2, n))
         self.create_subscription(Float64MultiArray, graph.TOPIC_COMMANDS, self._on_command,
                                  GRAPH_QOS)
+        # Dual arm: each end effector's pose in its arm's base frame and each wrist's wrench
+        # in its sensor frame, {side: (publisher, message)}; empty for the other plants.
+        self._ee_pose_pubs = {}
+        self._wrist_wrench_pubs = {}
+        if hasattr(self.plant, 'end_effector_poses'):
+            for side, topic in graph.TOPIC_EE_POSES.items():
+                message = PoseStamped()
+                message.header.frame_id = f'{side}_base'
+                self._ee_pose_pubs[side] = (
+                    self.create_publisher(PoseStamped, topic, GRAPH_QOS), message)
+        if hasattr(self.plant, 'wrist_wrenches'):
+            for side, topic in graph.TOPIC_WRIST_WRENCHES.items():
+                message = WrenchStamped()
+                message.header.frame_id = f'{side}_ee'
+                self._wrist_wrench_pubs[side] = (
+                    self.create_publisher(WrenchStamped, topic, GRAPH_QOS), message)
 
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._started = False
@@ -130,6 +147,24 @@ class ArmSimNode(Node):
         self._motor_values[1] = self.applied
         self._motor_pub.publish(self._motor_msg.fill(self._motor_values))
         self._truth_pub.publish(self._truth_msg.fill(plant.true_disturbance()))
+        if self._ee_pose_pubs:
+            poses = plant.end_effector_poses()
+            for side, (publisher, message) in self._ee_pose_pubs.items():
+                pose = poses[side]['base']
+                set_stamp(message.header.stamp, t_ns)
+                position, orientation = message.pose.position, message.pose.orientation
+                position.x, position.y, position.z = (float(v) for v in pose.position)
+                orientation.x, orientation.y, orientation.z, orientation.w = (
+                    float(v) for v in pose.orientation)
+                publisher.publish(message)
+        if self._wrist_wrench_pubs:
+            wrenches = plant.wrist_wrenches()
+            for side, (publisher, message) in self._wrist_wrench_pubs.items():
+                set_stamp(message.header.stamp, t_ns)
+                force, torque = message.wrench.force, message.wrench.torque
+                force.x, force.y, force.z = (float(v) for v in wrenches[side].force)
+                torque.x, torque.y, torque.z = (float(v) for v in wrenches[side].torque)
+                publisher.publish(message)
 
     def _advance(self, command):
         self.plant.step(command)
