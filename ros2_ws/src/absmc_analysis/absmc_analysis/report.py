@@ -35,7 +35,6 @@ import argparse
 import dataclasses
 import json
 import multiprocessing
-import os
 from pathlib import Path
 import sys
 import threading
@@ -551,15 +550,6 @@ def default_out_dir(path, what='report'):
     return base / f'{stem}_{what}'
 
 
-def default_jobs():
-    """Figure-rendering processes: the CPUs this process may use, at most 4."""
-    try:
-        cpus = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        cpus = os.cpu_count() or 1
-    return max(1, min(cpus, 4))
-
-
 def resolve_settings(run, found=None, evaluation_start=None):
     """Scenario name, window start, sample period and disturbance windows of a run.
 
@@ -612,7 +602,8 @@ def report(path, out_dir=None, scenario=None, controller=None, evaluation_start=
     evaluation_start : float, optional
         Window start in s.
     jobs : int, optional
-        Processes rendering the figures (default: :func:`default_jobs`).
+        Processes rendering the figures (default 1: in this process; forking workers from
+        a process with BLAS or DDS threads can deadlock, so only on request).
 
     Returns
     -------
@@ -620,7 +611,7 @@ def report(path, out_dir=None, scenario=None, controller=None, evaluation_start=
         (metrics document, Run, output directory, timings {phase: s}).
     """
     start = time.perf_counter()
-    jobs = default_jobs() if jobs is None else jobs
+    jobs = 1 if jobs is None else jobs
     found = scenario_settings(scenario) if scenario else {}
     run = load_run(path, found.get('name', ''), controller or found.get('controller', ''))
     read_done = time.perf_counter()
