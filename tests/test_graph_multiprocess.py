@@ -1,0 +1,161 @@
+"""The node graph as separate processes, started by scripts/run_experiment.sh with ros2 run.
+
+What the bag holds is checked against the graph's contract (counts, stamps, schemas) and
+against the offline runner, sample by sample; Ctrl-C and a crashing node stop the whole
+graph, leave no process behind and keep the bag readable.
+"""
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from absmc_analysis.bag_reader import read_trace
+from absmc_bringup import offline
+from absmc_bringup.scenario import Scenario
+from absmc_controller.controllers import CONTROLLER_TYPES
+from graph_helpers import isolate_ros_domain
+
+ROOT = Path(__file__).resolve().parents[1]
+RUN = ROOT / 'scripts' / 'run_experiment.sh'
+PER_SAMPLE_TOPICS = ('/clock', '/joint_states', '/motor_states', '/disturbances/true',
+                     '/disturbances/estimate', '/reference',
+                     '/motor_voltage_controller/commands',
+                     '/motor_voltage_controller/diagnostics')
+
+isolate_ros_domain()
+
+
+def _run(out, *arguments, timeout=600):
+    return subprocess.run(['bash', str(RUN), *arguments, '--out', str(out)],
+                          capture_output=True, text=True, timeout=timeout,
+                          env=dict(os.environ))
+
+
+def _graph_processes(out):
+    """PIDs of processes still running with this run's parameter file."""
+    result = subprocess.run(['pgrep', '-f', str(out / 'params.yaml')], capture_output=True,
+                            text=True)
+    return [int(pid) for pid in result.stdout.split()]
+
+
+def _short_scenario(tmp_path, duration):
+    document = yaml.safe_load((ROOT / 'ros2_ws' / 'src' / 'absmc_bringup' / 'scenarios'
+                               / 'paper_sim.yaml').read_text())
+    document['arm_sim']['ros__parameters']['duration'] = duration
+    document['experiment']['ros__parameters']['evaluation_start'] = duration / 2
+    path = tmp_path / 'paper_sim_short.yaml'
+    path.write_text(yaml.safe_dump(document))
+    return path
+
+
+@pytest.fixture(scope='module')
+def paper_sim_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp('graph') / 'paper_sim'
+    result = _run(out, 'paper_sim')
+    assert result.returncode == 0, result.stdout + result.stderr
+    return out
+
+
+def test_bag_holds_every_sample_once_with_1_ms_stamps(paper_sim_run):
+    info = yaml.safe_load((paper_sim_run / 'bag' / 'metadata.yaml').read_text())
+    info = info['rosbag2_bagfile_information']
+    assert info['version'] == 9 and info['storage_identifier'] == 'mcap'
+    counts = {entry['topic_metadata']['name']: entry['message_count']
+              for entry in info['topics_with_message_count']}
+    for topic in PER_SAMPLE_TOPICS:
+        assert counts.get(topic) == 20000, (topic, counts.get(topic))
+    trace = read_trace(paper_sim_run / 'bag')
+    steps = np.diff(np.round(trace.time * 1e9).astype(np.int64))
+    assert np.all(steps == 1_000_000)
+
+
+def test_metrics_from_the_bag_meet_the_paper_sim_targets(paper_sim_run):
+    metrics = json.loads((paper_sim_run / 'metrics.json').read_text())
+    assert metrics['source'] == 'bag'
+    joint = metrics['per_joint']['joint_1']
+    assert joint['max_error'] <= 5e-4
+    assert joint['ndo_rel_rms_d3'] <= 0.05
+
+
+def test_recorded_run_equals_the_offline_runner(paper_sim_run):
+    trace = read_trace(paper_sim_run / 'bag')
+    reference = offline.run(Scenario.load('paper_sim'))
+    np.testing.assert_allclose(trace.position, reference.position, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(trace.command, reference.command, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(trace.estimated_disturbance, reference.estimated_disturbance,
+                               rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize('controller', [c for c in CONTROLLER_TYPES if c != 'absmc'])
+def test_every_controller_in_the_container_layout_equals_offline(tmp_path, controller):
+    scenario = _short_scenario(tmp_path, 5.0)
+    out = tmp_path / controller
+    result = _run(out, str(scenario), '--controller', controller, '--layout', 'container')
+    assert result.returncode == 0, result.stdout + result.stderr
+    trace = read_trace(out / 'bag')
+    loaded = Scenario.load(str(scenario))
+    reference = offline.run(loaded, controller)
+    assert trace.time.size == 5000
+    np.testing.assert_allclose(trace.position, reference.position, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(trace.command, reference.command, rtol=0, atol=1e-9)
+
+
+def _wait_for_samples(out, timeout=60.0):
+    """Wait until arm_sim has started the run (its log says so)."""
+    log = out / 'logs' / 'arm_sim.log'
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if log.exists() and 'starting at sample 0' in log.read_text():
+            time.sleep(1.0)
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def test_ctrl_c_stops_the_graph_and_keeps_the_bag(tmp_path):
+    out = tmp_path / 'interrupted'
+    process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--out', str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env=dict(os.environ))
+    try:
+        assert _wait_for_samples(out), 'the run did not start'
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130
+    assert 'interrupted' in err
+    assert _graph_processes(out) == []
+    trace = read_trace(out / 'bag')
+    assert 100 < trace.time.size < 20000
+
+
+def test_a_crashing_node_stops_the_graph_with_the_reason(tmp_path):
+    out = tmp_path / 'crashed'
+    process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--out', str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env=dict(os.environ))
+    try:
+        assert _wait_for_samples(out), 'the run did not start'
+        observer = subprocess.run(
+            ['pgrep', '-f', f'lib/ndo_observer/ndo_node .*{out / "params.yaml"}'],
+            capture_output=True, text=True).stdout.split()
+        assert observer, 'no observer process found'
+        for pid in observer:
+            os.kill(int(pid), signal.SIGKILL)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 1
+    assert 'ndo_observer exited early' in err
+    assert _graph_processes(out) == []
+    assert read_trace(out / 'bag').time.size > 100
