@@ -92,3 +92,51 @@ def test_running_plant_rejects_bad_commands(tmp_path):
         assert scenario.joint_names == ['joint_1']
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def test_realtime_watchdog_applies_zero_volts_and_releases(tmp_path):
+    import time
+
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from std_msgs.msg import Float64MultiArray
+
+    from absmc_common import graph
+    from absmc_common.ros_messages import GRAPH_QOS
+    from arm_sim.arm_sim_node import ArmSimNode
+
+    scenario = prepare('paper_sim', tmp_path, mode='realtime')
+    scenario = scenario.with_overrides({'arm_sim': {'duration': 0.0, 'command_timeout': 0.05}})
+    params = scenario.write_parameter_file(tmp_path / 'params.yaml')
+    context = rclpy.Context()
+    rclpy.init(args=['--ros-args', '--params-file', str(params)], context=context)
+    try:
+        arm = ArmSimNode(context=context)
+        sender = rclpy.create_node('commander', context=context)
+        publisher = sender.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS, GRAPH_QOS)
+        executor = EventsExecutor(context=context)
+        executor.add_node(arm)
+        executor.add_node(sender)
+
+        def spin_for(seconds, command=None):
+            deadline = time.monotonic() + seconds
+            while time.monotonic() < deadline:
+                if command is not None:
+                    publisher.publish(Float64MultiArray(data=[command]))
+                executor.spin_once(timeout_sec=0.002)
+
+        spin_for(0.5, command=0.25)
+        assert arm.plant.step_index > 50, 'the realtime plant does not step'
+        np.testing.assert_array_equal(arm.applied, [0.25])
+        assert not arm._watchdog_active
+        spin_for(0.5)  # commands stop: after 50 ms the watchdog holds 0 V
+        assert arm._watchdog_active
+        np.testing.assert_array_equal(arm.applied, [0.0])
+        engaged = arm._watchdog_samples
+        assert engaged > 0
+        spin_for(0.3, command=-0.5)  # commands return: released
+        assert not arm._watchdog_active
+        np.testing.assert_array_equal(arm.applied, [-0.5])
+        assert arm.loop_statistics()['watchdog_samples'] >= engaged
+    finally:
+        rclpy.try_shutdown(context=context)
