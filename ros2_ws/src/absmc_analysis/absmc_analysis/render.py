@@ -164,6 +164,8 @@ def plot_paths(trace, path, window_start=0.0):
 def render_run(trace, scenario, out_dir):
     """Write ``robot_snapshots.png`` and ``ee_paths.png`` of a dual-arm run into out_dir.
 
+    ``ee_paths.png`` only when the trace holds end-effector positions (offline runs do).
+
     Parameters
     ----------
     trace : Trace
@@ -182,9 +184,11 @@ def render_run(trace, scenario, out_dir):
     out.mkdir(parents=True, exist_ok=True)
     indices = snapshot_times(trace)
     images = render_snapshots(trace, scenario, indices)
-    written = [out / 'robot_snapshots.png', out / 'ee_paths.png']
+    written = [out / 'robot_snapshots.png']
     plot_snapshots(trace, images, indices, written[0])
-    plot_paths(trace, written[1], scenario.experiment['evaluation_start'])
+    if trace.ee_position is not None:
+        written.append(out / 'ee_paths.png')
+        plot_paths(trace, written[1], scenario.experiment['evaluation_start'])
     return written
 
 
