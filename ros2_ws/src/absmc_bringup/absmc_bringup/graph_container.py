@@ -48,7 +48,22 @@ def main(argv=None):
     classes = _node_classes()
     # The plant last: it starts the run once the others are there.
     factories = [classes[name] for name in sorted(names, key=NODE_NAMES.index)]
-    return run_nodes(factories, argv, 'graph_container')
+    return run_nodes(factories, argv, 'graph_container', prepare=share_sim_time)
+
+
+def share_sim_time(nodes):
+    """Drive every node's clock from the first node's /clock subscription.
+
+    Each rclpy node on sim time subscribes to /clock itself; in one process that is one
+    message and callback per node per sample for the same time. rclpy's TimeSource can
+    drive several clocks (attach_clock), so one subscription serves them all.
+    """
+    owner = nodes[0]._time_source
+    if not owner.ros_time_is_active:
+        return
+    for node in nodes[1:]:
+        node._time_source.detach_node()
+        owner.attach_clock(node.get_clock())
 
 
 if __name__ == '__main__':

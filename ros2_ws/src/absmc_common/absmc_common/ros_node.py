@@ -15,7 +15,7 @@ def make_executor():
     return EventsExecutor()
 
 
-def run_nodes(factories, args=None, label=None):
+def run_nodes(factories, args=None, label=None, prepare=None):
     """Create the nodes in order and spin them together until shutdown.
 
     The run ends on SIGINT, SIGTERM or external shutdown (exit code 0), or when the last
@@ -30,6 +30,8 @@ def run_nodes(factories, args=None, label=None):
         Command-line arguments for rclpy.init.
     label : str, optional
         Name used in error messages (default: the first factory's name).
+    prepare : callable, optional
+        Called with the list of nodes once they all exist, before spinning.
 
     Returns
     -------
@@ -43,6 +45,8 @@ def run_nodes(factories, args=None, label=None):
     try:
         for factory in factories:
             nodes.append(factory())
+        if prepare is not None:
+            prepare(nodes)
         executor = make_executor()
         for node in nodes:
             executor.add_node(node)
