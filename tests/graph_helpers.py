@@ -16,6 +16,18 @@ def isolate_ros_domain():
     return int(os.environ['ROS_DOMAIN_ID'])
 
 
+def subprocess_environment():
+    """Environment for graphs started as subprocesses: a domain apart from this process's.
+
+    Nodes this test process created (in-process graphs) may outlive their test inside the
+    DDS layer, with transient-local history; a graph in another domain never sees them.
+    """
+    environment = dict(os.environ)
+    environment['ROS_DOMAIN_ID'] = str(100 + (os.getpid() + 50) % 100)
+    environment.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    return environment
+
+
 class Collector:
     """Subscribes to the graph's per-sample topics and keeps every message's data."""
 

@@ -62,9 +62,11 @@ def test_running_plant_rejects_bad_commands(tmp_path):
     context = rclpy.Context()
     rclpy.init(args=['--ros-args', '--params-file', str(tmp_path / 'params.yaml')],
                context=context)
+    created = []
     try:
         arm = ArmSimNode(context=context)
         sender = rclpy.create_node('bad_commander', context=context)
+        created = [arm, sender]
         publisher = sender.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS, GRAPH_QOS)
         executor = EventsExecutor(context=context)
         executor.add_node(arm)
@@ -91,6 +93,10 @@ def test_running_plant_rejects_bad_commands(tmp_path):
         assert arm.rejected_commands == len(bad)
         assert scenario.joint_names == ['joint_1']
     finally:
+        # Destroyed explicitly: a node left to the garbage collector keeps its DDS writers,
+        # and their transient-local history, alive for the tests that follow.
+        for node in created:
+            node.destroy_node()
         rclpy.try_shutdown(context=context)
 
 
@@ -110,9 +116,11 @@ def test_realtime_watchdog_applies_zero_volts_and_releases(tmp_path):
     params = scenario.write_parameter_file(tmp_path / 'params.yaml')
     context = rclpy.Context()
     rclpy.init(args=['--ros-args', '--params-file', str(params)], context=context)
+    created = []
     try:
         arm = ArmSimNode(context=context)
         sender = rclpy.create_node('commander', context=context)
+        created = [arm, sender]
         publisher = sender.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS, GRAPH_QOS)
         executor = EventsExecutor(context=context)
         executor.add_node(arm)
@@ -139,4 +147,8 @@ def test_realtime_watchdog_applies_zero_volts_and_releases(tmp_path):
         np.testing.assert_array_equal(arm.applied, [-0.5])
         assert arm.loop_statistics()['watchdog_samples'] >= engaged
     finally:
+        # Destroyed explicitly: a node left to the garbage collector keeps its DDS writers,
+        # and their transient-local history, alive for the tests that follow.
+        for node in created:
+            node.destroy_node()
         rclpy.try_shutdown(context=context)

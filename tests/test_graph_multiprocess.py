@@ -20,7 +20,7 @@ from absmc_analysis.bag_reader import read_trace
 from absmc_bringup import offline
 from absmc_bringup.scenario import Scenario
 from absmc_controller.controllers import CONTROLLER_TYPES
-from graph_helpers import isolate_ros_domain
+from graph_helpers import subprocess_environment
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN = ROOT / 'scripts' / 'run_experiment.sh'
@@ -29,13 +29,13 @@ PER_SAMPLE_TOPICS = ('/clock', '/joint_states', '/motor_states', '/disturbances/
                      '/motor_voltage_controller/commands',
                      '/motor_voltage_controller/diagnostics')
 
-isolate_ros_domain()
+ENVIRONMENT = subprocess_environment()
 
 
 def _run(out, *arguments, timeout=600):
     return subprocess.run(['bash', str(RUN), *arguments, '--out', str(out)],
                           capture_output=True, text=True, timeout=timeout,
-                          env=dict(os.environ))
+                          env=ENVIRONMENT)
 
 
 def _graph_processes(out):
@@ -123,7 +123,7 @@ def test_ctrl_c_stops_the_graph_and_keeps_the_bag(tmp_path):
     out = tmp_path / 'interrupted'
     process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--out', str(out)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env=dict(os.environ))
+                               env=ENVIRONMENT)
     try:
         assert _wait_for_samples(out), 'the run did not start'
         process.send_signal(signal.SIGINT)
@@ -142,7 +142,7 @@ def test_a_crashing_node_stops_the_graph_with_the_reason(tmp_path):
     out = tmp_path / 'crashed'
     process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--out', str(out)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env=dict(os.environ))
+                               env=ENVIRONMENT)
     try:
         assert _wait_for_samples(out), 'the run did not start'
         observer = subprocess.run(
