@@ -159,3 +159,25 @@ def test_a_crashing_node_stops_the_graph_with_the_reason(tmp_path):
     assert 'ndo_observer exited early' in err
     assert _graph_processes(out) == []
     assert read_trace(out / 'bag').time.size > 100
+
+
+def test_dual_arm_circle_through_the_graph_equals_offline(tmp_path):
+    document = yaml.safe_load((ROOT / 'ros2_ws' / 'src' / 'absmc_bringup' / 'scenarios'
+                               / 'exp1_circle.yaml').read_text())
+    document['arm_sim']['ros__parameters']['duration'] = 3.0
+    scenario = tmp_path / 'exp1_circle_short.yaml'
+    scenario.write_text(yaml.safe_dump(document))
+    out = tmp_path / 'circle'
+    result = _run(out, str(scenario), '--layout', 'container')
+    assert result.returncode == 0, result.stdout + result.stderr
+    trace = read_trace(out / 'bag')
+    reference = offline.run(Scenario.load(str(scenario)))
+    assert trace.ee_position is not None and trace.ee_reference is not None
+    np.testing.assert_allclose(trace.position, reference.position, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(trace.ee_position, reference.ee_position, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(trace.ee_reference, reference.ee_reference, rtol=0, atol=1e-12)
+    metrics = json.loads((out / 'metrics.json').read_text())
+    offline_metrics = offline.metrics_document(reference, Scenario.load(str(scenario)), 'x')
+    for side in ('left', 'right'):
+        assert metrics['per_arm'][side]['ee_rms_error_m'] == pytest.approx(
+            offline_metrics['per_arm'][side]['ee_rms_error_m'], rel=1e-6)

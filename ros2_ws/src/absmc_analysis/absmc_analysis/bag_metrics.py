@@ -8,7 +8,7 @@ so the two can be compared key by key.
 
 from absmc_analysis.bag_reader import read_bag, read_trace, sample_period_of
 from absmc_analysis.bag_reader import TRACE_OPTIONAL_TOPICS, TRACE_REQUIRED_TOPICS
-from absmc_analysis.metrics import compute_metrics, METRIC_UNITS
+from absmc_analysis.metrics import ARM_METRIC_UNITS, compute_metrics, METRIC_UNITS
 
 
 def controller_uses_observer(controller):
@@ -31,7 +31,7 @@ def controller_uses_observer(controller):
 
 
 def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
-                     uses_observer=None, max_tail=2):
+                     uses_observer=None, max_tail=2, experiment=None):
     """The metrics document of a recorded lockstep run.
 
     Parameters
@@ -49,6 +49,9 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         type; when unknown, whether /disturbances/estimate was recorded.
     max_tail : int
         See :func:`absmc_analysis.bag_reader.read_trace`.
+    experiment : dict, optional
+        The scenario's experiment section: its disturbance_windows, recovery_tolerance and
+        waypoint_holds shape the per_arm metrics, as offline.
 
     Returns
     -------
@@ -72,8 +75,11 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         uses_observer = controller_uses_observer(controller)
     if uses_observer is False:
         trace.estimated_disturbance = None
-    metrics = compute_metrics(trace, evaluation_start)
-    return {
+    options = {key: experiment[key] for key in (
+        'disturbance_windows', 'recovery_tolerance', 'waypoint_holds') if key in experiment} \
+        if experiment else {}
+    metrics = compute_metrics(trace, evaluation_start, **options)
+    document = {
         'scenario': scenario_name,
         'controller': controller,
         'source': 'bag',
@@ -84,16 +90,22 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         'samples': int(trace.time.size),
         'bag_warnings': list(data.warnings),
     }
+    # Dual-arm runs whose bag has the end-effector topics: per-arm metrics, as offline.
+    if 'per_arm' in metrics:
+        document['per_arm_units'] = ARM_METRIC_UNITS
+        document['per_arm'] = metrics['per_arm']
+    return document
 
 
 def _scenario_defaults(name_or_path):
-    """(name, evaluation_start, controller) of a scenario, via absmc_bringup when present."""
+    """(name, evaluation_start, controller, experiment) of a scenario, via absmc_bringup."""
     try:
         from absmc_bringup.scenario import Scenario
     except ImportError:
-        return name_or_path, None, None
+        return name_or_path, None, None, None
     scenario = Scenario.load(name_or_path)
-    return scenario.name, scenario.experiment['evaluation_start'], scenario.controller_type
+    return (scenario.name, scenario.experiment['evaluation_start'], scenario.controller_type,
+            scenario.experiment)
 
 
 def format_summary(document):
@@ -132,9 +144,9 @@ def main(argv=None):
     parser.add_argument('--out', help='write the metrics document to this JSON file')
     args = parser.parse_args(argv)
     try:
-        name, start, controller = args.scenario, None, None
+        name, start, controller, experiment = args.scenario, None, None, None
         if args.scenario:
-            name, start, controller = _scenario_defaults(args.scenario)
+            name, start, controller, experiment = _scenario_defaults(args.scenario)
         if args.evaluation_start is not None:
             start = args.evaluation_start
         if start is None:
@@ -143,7 +155,8 @@ def main(argv=None):
         controller = args.controller or controller or ''
         with warnings.catch_warnings():
             warnings.simplefilter('ignore')     # reported below, once, on one line each
-            document = metrics_from_bag(args.bag, start, name, controller)
+            document = metrics_from_bag(args.bag, start, name, controller,
+                                        experiment=experiment)
     except AbsmcError as error:
         print(f'bag_metrics: error: {error}', file=sys.stderr)
         return 2

@@ -44,23 +44,29 @@ import yaml
 
 from absmc_analysis.errors import AnalysisError
 from absmc_analysis.metrics import Trace
+from absmc_common import graph
 
 # The recorder's custom-data key (absmc_bringup.bag_writer.RECORDER_INFO_KEY).
 RECORDER_INFO_KEY = 'absmc.recorder'
 
-TOPIC_CLOCK = '/clock'
-TOPIC_JOINT_STATES = '/joint_states'
-TOPIC_MOTOR_STATES = '/motor_states'
-TOPIC_TRUE_DISTURBANCES = '/disturbances/true'
-TOPIC_ESTIMATED_DISTURBANCES = '/disturbances/estimate'
-TOPIC_REFERENCE = '/reference'
-TOPIC_COMMANDS = '/motor_voltage_controller/commands'
-TOPIC_CONTROLLER_DIAGNOSTICS = '/motor_voltage_controller/diagnostics'
+# The graph's topics (absmc_common.graph: ROS-free).
+TOPIC_CLOCK = graph.TOPIC_CLOCK
+TOPIC_JOINT_STATES = graph.TOPIC_JOINT_STATES
+TOPIC_MOTOR_STATES = graph.TOPIC_MOTOR_STATES
+TOPIC_TRUE_DISTURBANCES = graph.TOPIC_TRUE_DISTURBANCES
+TOPIC_ESTIMATED_DISTURBANCES = graph.TOPIC_ESTIMATED_DISTURBANCES
+TOPIC_REFERENCE = graph.TOPIC_REFERENCE
+TOPIC_COMMANDS = graph.TOPIC_COMMANDS
+TOPIC_CONTROLLER_DIAGNOSTICS = graph.TOPIC_CONTROLLER_DIAGNOSTICS
+TOPIC_LEFT_EE_POSE = graph.TOPIC_LEFT_EE_POSE
+TOPIC_RIGHT_EE_POSE = graph.TOPIC_RIGHT_EE_POSE
+TOPIC_EE_REFERENCE = graph.TOPIC_EE_REFERENCE
 
 # What read_trace needs, and what it uses when present.
 TRACE_REQUIRED_TOPICS = (TOPIC_JOINT_STATES, TOPIC_MOTOR_STATES, TOPIC_REFERENCE,
                          TOPIC_COMMANDS, TOPIC_TRUE_DISTURBANCES)
-TRACE_OPTIONAL_TOPICS = (TOPIC_ESTIMATED_DISTURBANCES, TOPIC_CONTROLLER_DIAGNOSTICS)
+TRACE_OPTIONAL_TOPICS = (TOPIC_ESTIMATED_DISTURBANCES, TOPIC_CONTROLLER_DIAGNOSTICS,
+                         TOPIC_LEFT_EE_POSE, TOPIC_RIGHT_EE_POSE, TOPIC_EE_REFERENCE)
 
 _MCAP_MAGIC = b'\x89MCAP0\r\n'
 _NS_PER_S = 1_000_000_000
@@ -759,6 +765,7 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignmen
               'dropped the last ' + ', '.join(f'{c} of {t}' for t, c in sorted(cut.items())))
 
     stamps = joints.fields['stamp_ns'][:k]
+    ee_position, ee_reference = _end_effector_arrays(data, k)
     estimate = arrays.get(TOPIC_ESTIMATED_DISTURBANCES)
     diagnostics = arrays.get(TOPIC_CONTROLLER_DIAGNOSTICS)
     return Trace(
@@ -769,7 +776,31 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignmen
         true_disturbance=arrays[TOPIC_TRUE_DISTURBANCES][:k],
         estimated_disturbance=None if estimate is None else estimate[:k],
         diagnostics=None if diagnostics is None else diagnostics[:k],
-        diagnostic_labels=labels, scenario=scenario, controller=controller)
+        diagnostic_labels=labels, scenario=scenario, controller=controller,
+        ee_position=ee_position, ee_reference=ee_reference)
+
+
+def _end_effector_arrays(data, k):
+    """(ee_position, ee_reference), (k, 2, 3) m each, when the bag has all three topics.
+
+    The poses come from arm_sim with every sample, the reference from trajectory_gen with
+    every /reference; both are aligned by order, as the other per-sample topics.
+    """
+    topics = (TOPIC_LEFT_EE_POSE, TOPIC_RIGHT_EE_POSE, TOPIC_EE_REFERENCE)
+    if not all(topic in data for topic in topics):
+        return None, None
+    counts = [len(data[topic]) for topic in topics]
+    if min(counts) < k:
+        _warn(data.warnings, f'end-effector topics hold {min(counts)} of {k} samples: '
+              'end-effector metrics left out')
+        return None, None
+    position = np.empty((k, 2, 3))
+    for row, topic in enumerate(topics[:2]):
+        for i, message in enumerate(data[topic].messages[:k]):
+            point = message.pose.position
+            position[i, row] = (point.x, point.y, point.z)
+    reference = _per_sample(data, TOPIC_EE_REFERENCE, (2, 3), 'arm 2 x axis 3')[:k]
+    return position, reference
 
 
 def _time_aligned_trace(data, joints, arrays, labels, scenario, controller):

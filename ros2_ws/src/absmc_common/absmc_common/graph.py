@@ -67,3 +67,8 @@ EXPERIMENT_PARAMETERS += [
           'hold of the reference (every time span in which the hand references stand still: '
           'the waypoints)'),
 ]
+
+# Float64MultiArray, arm x 2 (left, right) by axis x 3: the end-effector reference positions
+# in m, each in its arm's base frame, for Cartesian trajectories (published by
+# trajectory_gen with every /reference).
+TOPIC_EE_REFERENCE = '/end_effector/reference'

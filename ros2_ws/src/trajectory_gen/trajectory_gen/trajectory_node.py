@@ -28,11 +28,19 @@ class TrajectoryNode(Node):
         self._reference_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_REFERENCE,
                                                     GRAPH_QOS)
         self._reference_msg = LabelledArray((('derivative', 4), ('joint', n)))
+        self._cartesian_pub = None
+        if hasattr(self.trajectory, 'cartesian_sample'):
+            self._cartesian_pub = self.create_publisher(
+                Float64MultiArray, graph.TOPIC_EE_REFERENCE, GRAPH_QOS)
+            self._cartesian_msg = LabelledArray((('arm', 2), ('axis', 3)))
         self.create_subscription(ClockMessage, graph.TOPIC_CLOCK, self._on_clock, GRAPH_QOS)
 
     def _on_clock(self, message):
         t = ns_to_s(stamp_to_ns(message.clock))
         self._reference_pub.publish(self._reference_msg.fill(self.trajectory.sample(t)))
+        if self._cartesian_pub is not None:
+            self._cartesian_pub.publish(
+                self._cartesian_msg.fill(self.trajectory.cartesian_sample(t)))
 
 
 def main(args=None):
