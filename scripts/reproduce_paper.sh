@@ -66,5 +66,9 @@ for scenario in $scenarios; do
   fi
   echo >> "$index"
 done
+# The summary first: one row per scenario and controller, from every run's metrics.json.
+python "$root/scripts/results_summary.py" "$out" > "$out/summary.md"
+{ echo '## Summary'; echo; cat "$out/summary.md"; echo; } > "$out/index.head"
+cat "$out/index.head" "$index" > "$index.tmp" && mv "$index.tmp" "$index" && rm "$out/index.head"
 echo "reproduce_paper: index $index" >&2
 exit "$failed"
