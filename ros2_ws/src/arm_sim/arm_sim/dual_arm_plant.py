@@ -100,6 +100,7 @@ from absmc_common.timing import ns_to_s
 from arm_sim import robot_model
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.errors import ArmSimError
+from arm_sim.plant import checked_command
 
 GRAVITY = 9.81                  # m/s², along -z
 MAX_JOINT_VELOCITY = 1e6        # rad/s: PyBullet's velocity clamp, raised so it never acts
@@ -965,10 +966,7 @@ class DualArmPlant:
             When the command has the wrong length or a non-finite value; the state is then
             left unchanged.
         """
-        u = np.asarray(command, dtype=float)
-        if u.shape != (self.joint_count,) or not np.all(np.isfinite(u)):
-            raise ArmSimError(
-                f'command: expected {self.joint_count} finite voltages, got {command!r}')
+        u = checked_command(command, self.joint_count)
         self._ensure_open()
         m = self.model
         h = self._h

@@ -12,6 +12,18 @@ from absmc_common.timing import ns_to_s
 from arm_sim.errors import ArmSimError
 
 
+def checked_command(command, joint_count):
+    """The command as a float array, or ArmSimError if it is not joint_count finite values.
+
+    Every plant checks its command with this before touching its state, so a rejected
+    command leaves the plant as it was.
+    """
+    u = np.asarray(command, dtype=float)
+    if u.shape != (joint_count,) or not np.all(np.isfinite(u)):
+        raise ArmSimError(f'command: expected {joint_count} finite voltages, got {command!r}')
+    return u
+
+
 class AnalyticJointPlant:
     """n DC-motor joints of eq. (1) with injected disturbances.
 
@@ -104,10 +116,7 @@ class AnalyticJointPlant:
             When the command has the wrong length or a non-finite value; the state is then
             left unchanged.
         """
-        u = np.asarray(command, dtype=float)
-        if u.shape != (self.joint_count,) or not np.all(np.isfinite(u)):
-            raise ArmSimError(
-                f'command: expected {self.joint_count} finite voltages, got {command!r}')
+        u = checked_command(command, self.joint_count)
         h = self.period_ns * 1e-9 / self.substeps
         d2_stages, d3_stages = self._stage_disturbances(ns_to_s(self.time_ns), h)
         m = self.model

@@ -59,6 +59,7 @@ import pybullet
 
 from absmc_common.timing import ns_to_s
 from arm_sim.errors import ArmSimError
+from arm_sim.plant import checked_command
 
 GRAVITY = 9.81           # m/s², along -z
 LINK_MASS = 0.36         # kg, per link
@@ -375,10 +376,7 @@ class PyBulletSingleLinkPlant:
             When the command has the wrong length or a non-finite value; the state is then
             left unchanged.
         """
-        u = np.asarray(command, dtype=float)
-        if u.shape != (self.joint_count,) or not np.all(np.isfinite(u)):
-            raise ArmSimError(
-                f'command: expected {self.joint_count} finite voltages, got {command!r}')
+        u = checked_command(command, self.joint_count)
         if self._client is None:
             raise ArmSimError('the PyBullet plant is closed')
         # The sub-step loop works on Python floats, one per joint: for the few joints of
