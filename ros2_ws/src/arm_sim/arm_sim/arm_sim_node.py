@@ -9,6 +9,7 @@ Usage::
     ros2 run arm_sim arm_sim_node --ros-args --params-file SCENARIO.yaml
 """
 
+from collections import deque
 import time
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -95,7 +96,8 @@ class ArmSimNode(Node):
             self._watchdog_active = False
             self._published_ns = 0
             self._fresh = False
-            self._latencies = []
+            # Bounded: the latency quantiles cover the last 60 000 samples (a minute).
+            self._latencies = deque(maxlen=60000)
             self._fresh_count = 0
             self._watchdog_samples = 0
             self._periods_missed = 0
