@@ -8,7 +8,8 @@ so the two can be compared key by key.
 
 from absmc_analysis.bag_reader import read_bag, read_trace, sample_period_of
 from absmc_analysis.bag_reader import TRACE_OPTIONAL_TOPICS, TRACE_REQUIRED_TOPICS
-from absmc_analysis.metrics import ARM_METRIC_UNITS, compute_metrics, METRIC_UNITS
+from absmc_analysis.metrics import ARM_METRIC_UNITS, compute_metrics, format_summary
+from absmc_analysis.metrics import METRIC_UNITS
 
 
 def controller_uses_observer(controller):
@@ -106,20 +107,6 @@ def _scenario_defaults(name_or_path):
     scenario = Scenario.load(name_or_path)
     return (scenario.name, scenario.experiment['evaluation_start'], scenario.controller_type,
             scenario.experiment)
-
-
-def format_summary(document):
-    """One line per joint: the headline figures of a metrics document."""
-    lines = []
-    for name, m in document['per_joint'].items():
-        ndo = m['ndo_rel_rms_d3']
-        ndo_text = 'n/a' if ndo is None else f'{100 * ndo:.2f} %'
-        lines.append(
-            f'{document["scenario"]} {document["controller"]} {name} (bag): '
-            f'max|e| {m["max_error"]:.3e} rad, RMS e {m["rms_error"]:.3e} rad, '
-            f'TV(u)/s {m["tv_u_per_s"]:.3g} V/s, max|u| {m["max_abs_u"]:.3g} V, '
-            f'NDO D3 rel. RMS error {ndo_text}')
-    return '\n'.join(lines)
 
 
 def main(argv=None):

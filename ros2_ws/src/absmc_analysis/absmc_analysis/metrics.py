@@ -476,3 +476,37 @@ def injected_estimate_error(trace, baseline, joint, injected, start, end):
     if not truth_rms > 0.0:
         raise AnalysisError('the injected disturbance is zero over the window')
     return _rms(estimate - injected) / truth_rms
+
+
+def format_summary(document):
+    """The headline figures of a metrics document, a line per joint (and arm, and box)."""
+    lines = []
+    tag = ' (bag)' if document.get('source') == 'bag' else ''
+    for name, m in document['per_joint'].items():
+        ndo = m['ndo_rel_rms_d3']
+        ndo_text = 'n/a' if ndo is None else f'{100 * ndo:.2f} %'
+        lines.append(
+            f'{document["scenario"]} {document["controller"]} {name}{tag}: '
+            f'max|e| {m["max_error"]:.3e} rad, RMS e {m["rms_error"]:.3e} rad, '
+            f'TV(u)/s {m["tv_u_per_s"]:.3g} V/s, max|u| {m["max_abs_u"]:.3g} V, '
+            f'NDO D3 rel. RMS error {ndo_text}')
+    for side, m in document.get('per_arm', {}).items():
+        text = (f'{document["scenario"]} {document["controller"]} {side} end effector: '
+                f'RMS {1e3 * m["ee_rms_error_m"]:.3f} mm, max {1e3 * m["ee_max_error_m"]:.3f} mm')
+        if m.get('ee_peak_error_disturbed_m') is not None:
+            times = ', '.join('-' if v is None else f'{v:.3f}' for v in m['recovery_time_s'])
+            text += (f', peak in the disturbance windows '
+                     f'{1e3 * m["ee_peak_error_disturbed_m"]:.3f} mm, recovery times {times} s')
+        if m.get('waypoint_error_max_m') is not None:
+            text += (f', largest error over the {len(m["waypoint_errors_m"])} waypoint holds '
+                     f'{1e3 * m["waypoint_error_max_m"]:.3f} mm')
+        lines.append(text)
+    box = document.get('box')
+    if box:
+        left, right = box['wrist_force_z_mean_n']
+        lines.append(
+            f'{document["scenario"]} {document["controller"]} box: wrist vertical forces '
+            f'{left:.3f} N left, {right:.3f} N right (sum {box["wrist_force_z_sum_mean_n"]:.3f} '
+            f'N), weld drift max {box.get("weld_drift_max_m", float("nan")):.2e} m, weld force '
+            f'max {box.get("weld_force_max_n", float("nan")):.2f} N')
+    return '\n'.join(lines)
