@@ -45,6 +45,8 @@ import yaml
 from absmc_analysis.errors import AnalysisError
 from absmc_analysis.metrics import Trace
 from absmc_common import graph
+from absmc_common.cdr import JointStateDecoder, MultiArrayDecoder
+from absmc_common.errors import AbsmcError
 
 # The recorder's custom-data key (absmc_bringup.bag_writer.RECORDER_INFO_KEY).
 RECORDER_INFO_KEY = 'absmc.recorder'
@@ -251,36 +253,6 @@ class _Scalars:
         return np.array(self.values, dtype=np.int64)
 
 
-def _cdr_walk_multiarray(raw):
-    """(dims, data offset, data length, dtype) of a CDR Float64MultiArray."""
-    if len(raw) < 4 or raw[0] != 0 or raw[1] not in (0, 1):
-        raise ValueError('not a plain CDR message')
-    little = raw[1] == 1
-    u32 = struct.Struct('<I' if little else '>I').unpack_from
-    pos = 4
-
-    def align(position, size):
-        return position + (-(position - 4)) % size
-
-    (count,), pos = u32(raw, pos), pos + 4
-    dims = []
-    for _ in range(count):
-        pos = align(pos, 4)
-        (length,) = u32(raw, pos)
-        label = bytes(raw[pos + 4:pos + 4 + length]).rstrip(b'\0').decode('utf-8')
-        pos = align(pos + 4 + length, 4)
-        (size,) = u32(raw, pos)
-        pos += 8                                        # size, stride
-        dims.append((label, int(size)))
-    pos = align(pos, 4) + 4                             # data_offset
-    pos = align(pos, 4)
-    (length,) = u32(raw, pos)
-    pos = align(pos + 4, 8) if length else pos + 4
-    if pos + 8 * length > len(raw):
-        raise ValueError('data runs past the end of the message')
-    return dims, pos, int(length), np.dtype('<f8' if little else '>f8')
-
-
 class _Series:
     """Accumulates one topic's messages; subclasses decode."""
 
@@ -307,38 +279,25 @@ class _MultiArraySeries(_Series):
 
     def __init__(self, topic, msgtype, capacity):
         super().__init__(topic, msgtype, capacity)
-        self._prefix = None
+        self._decoder = MultiArrayDecoder()
         self._rows = None
 
-    def _layout(self, raw):
-        try:
-            dims, offset, length, dtype = _cdr_walk_multiarray(raw)
-        except (ValueError, struct.error, UnicodeDecodeError) as error:
-            raise self.error(f'undecodable Float64MultiArray ({error})') from None
-        return dims, offset, length, dtype
-
     def decode(self, raw):
-        prefix = self._prefix
-        if prefix is not None and len(raw) == self._size and raw.startswith(prefix):
-            self._rows.append(np.frombuffer(raw, self._dtype, self._length, self._offset))
-            return
-        dims, offset, length, dtype = self._layout(raw)
-        values = np.frombuffer(raw, dtype, length, offset)
+        try:
+            dims, values = self._decoder.decode(raw)
+        except AbsmcError as error:
+            raise self.error(f'undecodable ({error})') from None
         if self._rows is None:
             message = _typestore().deserialize_cdr(bytes(raw), self.msgtype)
-            decoded = [(d.label, int(d.size)) for d in message.layout.dim]
+            decoded = tuple((d.label, int(d.size)) for d in message.layout.dim)
             if decoded != dims or not np.array_equal(np.asarray(message.data), values,
                                                      equal_nan=True):
                 raise self.error('the fast decoder disagrees with rosbags')
             self.dims = dims
-            self._length = length
-            self._rows = _Growing((length,), np.float64, self.capacity)
-        elif length != self._length:
-            raise self.error(f'{length} values, the earlier messages have {self._length}')
-        self._prefix = bytes(raw[:offset])
-        self._size = len(raw)
-        self._offset = offset
-        self._dtype = dtype
+            self._length = values.size
+            self._rows = _Growing((values.size,), np.float64, self.capacity)
+        elif values.size != self._length:
+            raise self.error(f'{values.size} values, the earlier messages have {self._length}')
         self._rows.append(values)
 
     def finish(self, series):
@@ -359,14 +318,22 @@ class _JointStateSeries(_Series):
         super().__init__(topic, msgtype, capacity)
         self.names = None
         self.stamp = _Scalars()
+        self._decoder = JointStateDecoder()
 
     def decode(self, raw):
         try:
-            message = _typestore().deserialize_cdr(bytes(raw), self.msgtype)
-        except Exception as error:  # rosbags raises several types on bad CDR
-            raise self.error(f'undecodable JointState ({error})') from None
-        names = list(message.name)
+            sample = self._decoder.decode(raw)
+        except AbsmcError as error:
+            raise self.error(f'undecodable ({error})') from None
+        names = list(sample.names)
         if self.names is None:
+            message = _typestore().deserialize_cdr(bytes(raw), self.msgtype)
+            if list(message.name) != names or not all(
+                    np.array_equal(np.asarray(getattr(message, label)), values, equal_nan=True)
+                    for label, values in (('position', sample.position),
+                                          ('velocity', sample.velocity),
+                                          ('effort', sample.effort))):
+                raise self.error('the fast decoder disagrees with rosbags')
             self.names = names
             n = len(names)
             self._arrays = [_Growing((n,), np.float64, self.capacity) for _ in range(3)]
@@ -374,16 +341,15 @@ class _JointStateSeries(_Series):
             raise self.error(f'joint names {names} differ from those of the first message, '
                              f'{self.names}')
         n = len(self.names)
-        for rows, values, label in zip(self._arrays, (message.position, message.velocity,
-                                                      message.effort),
+        for rows, values, label in zip(self._arrays, (sample.position, sample.velocity,
+                                                      sample.effort),
                                        ('position', 'velocity', 'effort')):
             if len(values) == 0 and label == 'effort':
                 values = np.full(n, np.nan)
             elif len(values) != n:
                 raise self.error(f'{len(values)} {label} values for {n} joints')
             rows.append(values)
-        stamp = message.header.stamp
-        self.stamp.append(stamp.sec * _NS_PER_S + stamp.nanosec)
+        self.stamp.append(sample.stamp_ns)
 
     def finish(self, series):
         series.names = list(self.names or [])

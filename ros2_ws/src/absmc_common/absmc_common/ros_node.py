@@ -1,5 +1,6 @@
 """How every node's main() runs: parameters, executor, and the Jazzy shutdown idiom."""
 
+import gc
 import sys
 
 import rclpy
@@ -50,6 +51,9 @@ def run_nodes(factories, args=None, label=None, prepare=None):
         executor = make_executor()
         for node in nodes:
             executor.add_node(node)
+        # Everything built so far lives for the whole run: keep it out of the collector's
+        # scans, which would otherwise stall the 1 kHz loop now and then.
+        gc.freeze()
         finished = getattr(nodes[-1], 'finished', None) or Future()
         # Short spins: the EventsExecutor does not wake up on shutdown by itself, so a
         # SIGINT or SIGTERM (which shut the context down) is noticed within 0.2 s.

@@ -17,7 +17,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from absmc_common import graph
-from absmc_common.ros_messages import GRAPH_QOS, LabelledArray, read_array
+from absmc_common.cdr import JointStateDecoder, MultiArrayDecoder, MultiArrayEncoder
+from absmc_common.errors import AbsmcError
+from absmc_common.ros_messages import GRAPH_QOS
 from absmc_common.ros_node import run_node
 from absmc_common.ros_parameters import declare_parameters
 from absmc_common.sync import SampleAligner
@@ -30,7 +32,7 @@ class ControllerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('absmc_controller', **kwargs)
         values = declare_parameters(self, graph.COMMON_PARAMETERS + PARAMETERS)
-        self.joint_names = values['joint_names']
+        self.joint_names = tuple(values['joint_names'])
         n = self.joint_count = len(self.joint_names)
         self.controller = build_controller(values, n, values['sample_period'])
         self.invalid_commands = 0
@@ -38,15 +40,24 @@ class ControllerNode(Node):
         streams = ['joints', 'motors', 'reference']
         if self.controller.uses_observer:
             streams.append('estimate')
+        # Realtime: step once every input has delivered anew (x_k, the reference for t_k and
+        # D_hat_k, whatever order they arrive in); a late input holds the step back, so the
+        # plant keeps its last command rather than one computed from stale inputs.
         self._aligner = SampleAligner(
-            streams, policy='exact' if values['mode'] == 'lockstep' else 'latest')
+            streams, policy='exact' if values['mode'] == 'lockstep' else 'latest',
+            trigger=streams)
         self._command_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS,
                                                   GRAPH_QOS)
         self._diagnostics_pub = self.create_publisher(
             Float64MultiArray, graph.TOPIC_CONTROLLER_DIAGNOSTICS, GRAPH_QOS)
-        self._command_msg = LabelledArray((('joint', n),))
+        # CDR bytes in and out (absmc_common.cdr), not rclpy message objects: cheaper.
+        self._command_encoder = MultiArrayEncoder((('joint', n),))
         labels = self.controller.DIAGNOSTIC_LABELS
-        self._diagnostics_msg = LabelledArray(((','.join(labels), len(labels)), ('joint', n)))
+        self._diagnostics_encoder = MultiArrayEncoder(
+            ((','.join(labels), len(labels)), ('joint', n)))
+        self._joint_decoder = JointStateDecoder()
+        self._array_decoders = {stream: MultiArrayDecoder()
+                                for stream in ('motors', 'reference', 'estimate')}
         self._zero = np.zeros(n)
         subscriptions = [(JointState, graph.TOPIC_JOINT_STATES, 'joints'),
                          (Float64MultiArray, graph.TOPIC_MOTOR_STATES, 'motors'),
@@ -56,7 +67,8 @@ class ControllerNode(Node):
                 (Float64MultiArray, graph.TOPIC_ESTIMATED_DISTURBANCES, 'estimate'))
         for message_type, topic, stream in subscriptions:
             self.create_subscription(
-                message_type, topic, lambda m, s=stream: self._on_input(s, m), GRAPH_QOS)
+                message_type, topic, lambda m, s=stream: self._on_input(s, m), GRAPH_QOS,
+                raw=True)
         self.get_logger().info(f'controller {values["controller_type"]} on {n} joints')
 
     def _on_input(self, stream, message):
@@ -66,30 +78,34 @@ class ControllerNode(Node):
 
     def _step(self, sample):
         n = self.joint_count
-        joints = sample['joints']
-        motors = read_array(sample['motors'], (2, n))
-        reference = read_array(sample['reference'], (4, n))
-        estimate = None
-        if 'estimate' in sample:
-            estimate = read_array(sample['estimate'], (2, n))
-        if (motors is None or reference is None or len(joints.position) != n
-                or len(joints.velocity) != n or ('estimate' in sample and estimate is None)):
+        decoders = self._array_decoders
+        try:
+            joints = self._joint_decoder.decode(sample['joints'])
+            if joints.names != self.joint_names:
+                raise AbsmcError(f'joint names {list(joints.names)}, expected '
+                                 f'{list(self.joint_names)}')
+            motors = decoders['motors'].decode_shaped(sample['motors'], (2, n))
+            reference = decoders['reference'].decode_shaped(sample['reference'], (4, n))
+            estimate = None
+            if 'estimate' in sample:
+                estimate = decoders['estimate'].decode_shaped(sample['estimate'], (2, n))
+        except AbsmcError as error:
             # The plant waits for a command each sample: answer with the safe output.
             self.rejected_inputs += 1
-            self.get_logger().error('input of the wrong size: publishing 0 V',
+            self.get_logger().error(f'bad input ({error}): publishing 0 V',
                                     throttle_duration_sec=1.0)
-            self._command_pub.publish(self._command_msg.fill(self._zero))
+            self._command_pub.publish(self._command_encoder.encode(self._zero))
             return
-        q = np.frombuffer(joints.position, float)
-        dq = np.frombuffer(joints.velocity, float)
-        command = self.controller.step(q, dq, motors[0], reference, estimate)
-        if not np.all(np.isfinite(command)):
+        command = self.controller.step(joints.position, joints.velocity, motors[0], reference,
+                                       estimate)
+        if not np.isfinite(command).all():
             self.invalid_commands += 1
             self.get_logger().error(f'non-finite command {command.tolist()}: publishing 0 V',
                                     throttle_duration_sec=1.0)
             command = self._zero
-        self._command_pub.publish(self._command_msg.fill(command))
-        self._diagnostics_pub.publish(self._diagnostics_msg.fill(self.controller.diagnostics))
+        self._command_pub.publish(self._command_encoder.encode(command))
+        self._diagnostics_pub.publish(
+            self._diagnostics_encoder.encode(self.controller.diagnostics))
 
 
 def main(args=None):

@@ -22,8 +22,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from absmc_common import graph
-from absmc_common.ros_messages import as_array, GRAPH_QOS, LabelledArray, read_array
-from absmc_common.ros_messages import set_stamp
+from absmc_common.cdr import ClockEncoder, JointStateEncoder, MultiArrayDecoder
+from absmc_common.cdr import MultiArrayEncoder, PoseStampedEncoder, WrenchStampedEncoder
+from absmc_common.errors import AbsmcError
+from absmc_common.ros_messages import GRAPH_QOS
 from absmc_common.ros_node import run_node
 from absmc_common.ros_parameters import declare_parameters
 from absmc_common.timing import period_to_ns
@@ -62,29 +64,30 @@ class ArmSimNode(Node):
                                                 GRAPH_QOS)
         self._truth_pub = self.create_publisher(
             Float64MultiArray, graph.TOPIC_TRUE_DISTURBANCES, GRAPH_QOS)
-        self._clock_msg = ClockMessage()
-        self._joint_msg = JointState(name=list(self.joint_names))
-        self._motor_msg = LabelledArray((('quantity', 2), ('joint', n)))
-        self._truth_msg = LabelledArray((('channel', 2), ('joint', n)))
+        # Messages are written and read as CDR bytes (absmc_common.cdr): rclpy's conversion
+        # to and from Python objects cost more CPU per sample than the plant.
+        self._clock_encoder = ClockEncoder()
+        self._joint_encoder = JointStateEncoder(self.joint_names)
+        self._motor_encoder = MultiArrayEncoder((('quantity', 2), ('joint', n)))
+        self._truth_encoder = MultiArrayEncoder((('channel', 2), ('joint', n)))
         self._motor_values = np.zeros((2, n))
+        self._command_decoder = MultiArrayDecoder()
         self.create_subscription(Float64MultiArray, graph.TOPIC_COMMANDS, self._on_command,
-                                 GRAPH_QOS)
+                                 GRAPH_QOS, raw=True)
         # Dual arm: each end effector's pose in its arm's base frame and each wrist's wrench
-        # in its sensor frame, {side: (publisher, message)}; empty for the other plants.
+        # in its sensor frame, {side: (publisher, encoder)}; empty for the other plants.
         self._ee_pose_pubs = {}
         self._wrist_wrench_pubs = {}
         if hasattr(self.plant, 'end_effector_poses'):
             for side, topic in graph.TOPIC_EE_POSES.items():
-                message = PoseStamped()
-                message.header.frame_id = f'{side}_base'
                 self._ee_pose_pubs[side] = (
-                    self.create_publisher(PoseStamped, topic, GRAPH_QOS), message)
+                    self.create_publisher(PoseStamped, topic, GRAPH_QOS),
+                    PoseStampedEncoder(f'{side}_base'))
         if hasattr(self.plant, 'wrist_wrenches'):
             for side, topic in graph.TOPIC_WRIST_WRENCHES.items():
-                message = WrenchStamped()
-                message.header.frame_id = f'{side}_ee'
                 self._wrist_wrench_pubs[side] = (
-                    self.create_publisher(WrenchStamped, topic, GRAPH_QOS), message)
+                    self.create_publisher(WrenchStamped, topic, GRAPH_QOS),
+                    WrenchStampedEncoder(f'{side}_ee'))
 
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._started = False
@@ -105,7 +108,8 @@ class ArmSimNode(Node):
             self._age_max_ns = 0
             self._stats_pub = self.create_publisher(Float64MultiArray, TOPIC_LOOP_STATISTICS,
                                                     10)
-            self._stats_msg = LabelledArray((('statistic', len(LOOP_STATISTICS_LABELS)),))
+            self._stats_encoder = MultiArrayEncoder(
+                (('statistic', len(LOOP_STATISTICS_LABELS)),))
             self._stats_period_steps = max(1, int(values['statistics_period'] * 1e9
                                                   / self.period_ns))
         self.get_logger().info(
@@ -129,6 +133,7 @@ class ArmSimNode(Node):
         self.get_logger().info('graph connected, starting at sample 0')
         self._publish_sample()
         if self.mode == 'realtime':
+            self._published_ns = time.monotonic_ns()
             self._tick_timer = self.create_timer(self.period_ns * 1e-9, self._on_tick,
                                                  clock=self._steady)
 
@@ -136,37 +141,24 @@ class ArmSimNode(Node):
     def _publish_sample(self):
         plant = self.plant
         t_ns = plant.time_ns
-        set_stamp(self._clock_msg.clock, t_ns)
-        self._clock_pub.publish(self._clock_msg)
+        self._clock_pub.publish(self._clock_encoder.encode(t_ns))
         q, dq, i = plant.state
-        joint = self._joint_msg
-        set_stamp(joint.header.stamp, t_ns)
-        joint.position = as_array(q)
-        joint.velocity = as_array(dq)
-        joint.effort = as_array(plant.model.torque_per_amp * i)
-        self._joint_pub.publish(joint)
+        self._joint_pub.publish(
+            self._joint_encoder.encode(t_ns, q, dq, plant.model.torque_per_amp * i))
         self._motor_values[0] = i
         self._motor_values[1] = self.applied
-        self._motor_pub.publish(self._motor_msg.fill(self._motor_values))
-        self._truth_pub.publish(self._truth_msg.fill(plant.true_disturbance()))
+        self._motor_pub.publish(self._motor_encoder.encode(self._motor_values))
+        self._truth_pub.publish(self._truth_encoder.encode(plant.true_disturbance()))
         if self._ee_pose_pubs:
             poses = plant.end_effector_poses()
-            for side, (publisher, message) in self._ee_pose_pubs.items():
+            for side, (publisher, encoder) in self._ee_pose_pubs.items():
                 pose = poses[side]['base']
-                set_stamp(message.header.stamp, t_ns)
-                position, orientation = message.pose.position, message.pose.orientation
-                position.x, position.y, position.z = (float(v) for v in pose.position)
-                orientation.x, orientation.y, orientation.z, orientation.w = (
-                    float(v) for v in pose.orientation)
-                publisher.publish(message)
+                publisher.publish(encoder.encode(t_ns, pose.position, pose.orientation))
         if self._wrist_wrench_pubs:
             wrenches = plant.wrist_wrenches()
-            for side, (publisher, message) in self._wrist_wrench_pubs.items():
-                set_stamp(message.header.stamp, t_ns)
-                force, torque = message.wrench.force, message.wrench.torque
-                force.x, force.y, force.z = (float(v) for v in wrenches[side].force)
-                torque.x, torque.y, torque.z = (float(v) for v in wrenches[side].torque)
-                publisher.publish(message)
+            for side, (publisher, encoder) in self._wrist_wrench_pubs.items():
+                wrench = wrenches[side]
+                publisher.publish(encoder.encode(t_ns, wrench.force, wrench.torque))
 
     def _advance(self, command):
         self.plant.step(command)
@@ -184,14 +176,15 @@ class ArmSimNode(Node):
         self._publish_sample()
         return True
 
-    def _validated(self, message):
-        command = read_array(message, (self.joint_count,))
-        if command is None:
-            reason = f'{len(message.data)} values, expected {self.joint_count}'
-        elif not np.all(np.isfinite(command)):
-            reason = f'non-finite value in {command.tolist()}'
+    def _validated(self, raw):
+        try:
+            command = self._command_decoder.decode_shaped(raw, (self.joint_count,))
+        except AbsmcError as error:
+            reason = str(error)
         else:
-            return command.copy()
+            if np.isfinite(command).all():
+                return command.astype(float)
+            reason = f'non-finite value in {command.tolist()}'
         self.rejected_commands += 1
         self.get_logger().warning(f'command rejected ({reason}); not applied',
                                   throttle_duration_sec=1.0)
@@ -267,7 +260,8 @@ class ArmSimNode(Node):
 
     def _publish_statistics(self):
         stats = self.loop_statistics()
-        self._stats_pub.publish(self._stats_msg.fill([stats[k] for k in LOOP_STATISTICS_LABELS]))
+        self._stats_pub.publish(
+            self._stats_encoder.encode([stats[k] for k in LOOP_STATISTICS_LABELS]))
 
 
 def main(args=None):

@@ -19,7 +19,7 @@ def checked_command(command, joint_count):
     command leaves the plant as it was.
     """
     u = np.asarray(command, dtype=float)
-    if u.shape != (joint_count,) or not np.all(np.isfinite(u)):
+    if u.shape != (joint_count,) or not np.isfinite(u).all():
         raise ArmSimError(f'command: expected {joint_count} finite voltages, got {command!r}')
     return u
 

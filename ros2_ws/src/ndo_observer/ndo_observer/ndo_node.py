@@ -8,13 +8,14 @@ Usage::
     ros2 run ndo_observer ndo_node --ros-args --params-file SCENARIO.yaml
 """
 
-import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from absmc_common import graph
-from absmc_common.ros_messages import GRAPH_QOS, LabelledArray, read_array, stamp_to_ns
+from absmc_common.cdr import JointStateDecoder, MultiArrayDecoder, MultiArrayEncoder
+from absmc_common.errors import AbsmcError
+from absmc_common.ros_messages import GRAPH_QOS
 from absmc_common.ros_node import run_node
 from absmc_common.ros_parameters import declare_parameters
 from absmc_common.sync import SampleAligner
@@ -28,20 +29,25 @@ class NdoNode(Node):
     def __init__(self, **kwargs):
         super().__init__('ndo_observer', **kwargs)
         values = declare_parameters(self, graph.COMMON_PARAMETERS + PARAMETERS)
-        self.joint_names = values['joint_names']
+        self.joint_names = tuple(values['joint_names'])
         n = len(self.joint_names)
         self.period_ns = period_to_ns(values['sample_period'])
         self.observer = build_observer(values, n)
         self.rejected = 0
+        # Realtime: step once both halves of the new sample (q, dq and i, u_k-1) are in.
         self._aligner = SampleAligner(
-            ('joints', 'motors'), policy='exact' if values['mode'] == 'lockstep' else 'latest')
+            ('joints', 'motors'), policy='exact' if values['mode'] == 'lockstep' else 'latest',
+            trigger=('joints', 'motors'))
         self._estimate_pub = self.create_publisher(
             Float64MultiArray, graph.TOPIC_ESTIMATED_DISTURBANCES, GRAPH_QOS)
-        self._estimate_msg = LabelledArray((('channel', 2), ('joint', n)))
+        # CDR bytes in and out (absmc_common.cdr), not rclpy message objects: cheaper.
+        self._estimate_encoder = MultiArrayEncoder((('channel', 2), ('joint', n)))
+        self._joint_decoder = JointStateDecoder()
+        self._motor_decoder = MultiArrayDecoder()
         self.create_subscription(JointState, graph.TOPIC_JOINT_STATES,
-                                 lambda m: self._on_input('joints', m), GRAPH_QOS)
+                                 lambda m: self._on_input('joints', m), GRAPH_QOS, raw=True)
         self.create_subscription(Float64MultiArray, graph.TOPIC_MOTOR_STATES,
-                                 lambda m: self._on_input('motors', m), GRAPH_QOS)
+                                 lambda m: self._on_input('motors', m), GRAPH_QOS, raw=True)
 
     def _on_input(self, stream, message):
         sample = self._aligner.push(stream, message)
@@ -50,22 +56,25 @@ class NdoNode(Node):
 
     def _step(self, joints, motors):
         n = len(self.joint_names)
-        motor = read_array(motors, (2, n))
-        if motor is None or len(joints.position) != n or len(joints.velocity) != n:
+        try:
+            motor = self._motor_decoder.decode_shaped(motors, (2, n))
+            joints = self._joint_decoder.decode(joints)
+            if joints.names != self.joint_names:
+                raise AbsmcError(f'joint names {list(joints.names)}, expected '
+                                 f'{list(self.joint_names)}')
+        except AbsmcError as error:
             self.rejected += 1
-            self.get_logger().warning('input of the wrong size ignored',
-                                      throttle_duration_sec=1.0)
+            self.get_logger().warning(f'input ignored: {error}', throttle_duration_sec=1.0)
             return
-        q = np.frombuffer(joints.position, float)
-        dq = np.frombuffer(joints.velocity, float)
-        k = round(stamp_to_ns(joints.header.stamp) / self.period_ns)
+        q, dq = joints.position, joints.velocity
+        k = round(joints.stamp_ns / self.period_ns)
         if k == 0 or not self.observer.initialized:
             # Realtime runs may skip sample 0: the observer starts where it joins.
             self.observer.reset(q, dq, motor[0])
             estimate = self.observer.estimate(dq, motor[0])
         else:
             estimate = self.observer.update(q, dq, motor[0], motor[1])
-        self._estimate_pub.publish(self._estimate_msg.fill(estimate))
+        self._estimate_pub.publish(self._estimate_encoder.encode(estimate))
 
 
 def main(args=None):

@@ -10,7 +10,9 @@ from rosgraph_msgs.msg import Clock as ClockMessage
 from std_msgs.msg import Float64MultiArray
 
 from absmc_common import graph
-from absmc_common.ros_messages import GRAPH_QOS, LabelledArray, stamp_to_ns
+from absmc_common.cdr import ClockDecoder, MultiArrayEncoder
+from absmc_common.errors import AbsmcError
+from absmc_common.ros_messages import GRAPH_QOS
 from absmc_common.ros_node import run_node
 from absmc_common.ros_parameters import declare_parameters
 from absmc_common.timing import ns_to_s
@@ -27,20 +29,28 @@ class TrajectoryNode(Node):
         self.trajectory = build_trajectory(values, n)
         self._reference_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_REFERENCE,
                                                     GRAPH_QOS)
-        self._reference_msg = LabelledArray((('derivative', 4), ('joint', n)))
+        # CDR bytes in and out (absmc_common.cdr), not rclpy message objects: cheaper.
+        self._reference_encoder = MultiArrayEncoder((('derivative', 4), ('joint', n)))
         self._cartesian_pub = None
         if hasattr(self.trajectory, 'cartesian_sample'):
             self._cartesian_pub = self.create_publisher(
                 Float64MultiArray, graph.TOPIC_EE_REFERENCE, GRAPH_QOS)
-            self._cartesian_msg = LabelledArray((('arm', 2), ('axis', 3)))
-        self.create_subscription(ClockMessage, graph.TOPIC_CLOCK, self._on_clock, GRAPH_QOS)
+            self._cartesian_encoder = MultiArrayEncoder((('arm', 2), ('axis', 3)))
+        self._clock_decoder = ClockDecoder()
+        self.create_subscription(ClockMessage, graph.TOPIC_CLOCK, self._on_clock, GRAPH_QOS,
+                                 raw=True)
 
-    def _on_clock(self, message):
-        t = ns_to_s(stamp_to_ns(message.clock))
-        self._reference_pub.publish(self._reference_msg.fill(self.trajectory.sample(t)))
+    def _on_clock(self, raw):
+        try:
+            t = ns_to_s(self._clock_decoder.decode(raw))
+        except AbsmcError as error:
+            self.get_logger().warning(f'/clock message ignored: {error}',
+                                      throttle_duration_sec=1.0)
+            return
+        self._reference_pub.publish(self._reference_encoder.encode(self.trajectory.sample(t)))
         if self._cartesian_pub is not None:
             self._cartesian_pub.publish(
-                self._cartesian_msg.fill(self.trajectory.cartesian_sample(t)))
+                self._cartesian_encoder.encode(self.trajectory.cartesian_sample(t)))
 
 
 def main(args=None):
