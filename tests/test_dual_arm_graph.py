@@ -14,7 +14,7 @@ bag alone. Asserted on those metrics and bag traces, as the issue states them:
 
 And every recorded trajectory equals the offline runner's at every sample (1e-9 rad), so
 what test_dual_arm_experiments.py checks on the offline runner's richer trace (the box weld,
-world-frame wrist wrenches) holds for the graph's runs too. About 4 min on 2 cores.
+world-frame wrist wrenches) holds for the graph's runs too. About 2.5 min on 2 cores.
 """
 
 import json
