@@ -5,8 +5,8 @@
 #                             [--layout processes|container] [--out DIR] [--no-record]
 #
 # Every node is started with `ros2 run ... --ros-args --params-file DIR/params.yaml`: one
-# process per node (layout processes, the default), or the four control-loop nodes in one
-# graph_container process (layout container) beside the recorder.
+# process per node (layout processes, the default), or the four control-loop nodes and the
+# recorder in one graph_container process (layout container).
 # Ctrl-C, or any node exiting early, stops the whole graph (no orphans), closes the bag and
 # exits non-zero with the reason. Results: DIR/bag (rosbag2, MCAP), DIR/metrics.json,
 # DIR/params.yaml, DIR/logs/*.log.
@@ -115,13 +115,29 @@ fail() {
 
 trap 'echo "run_experiment: interrupted" >&2; stop_all; exit 130' INT TERM
 
-if [ "$record" = 1 ]; then
-  start recorder absmc_bringup recorder -p "output:=$out/bag"
-fi
 if [ "$layout" = container ]; then
-  # arm_sim is the container's last node: the container exits when the run is complete.
-  start arm_sim absmc_bringup graph_container
+  # arm_sim is the container's last node: the container exits when the run is complete,
+  # and closes the bag of the recorder in it.
+  nodes=ndo_observer,trajectory_gen,absmc_controller,arm_sim
+  container_args=()
+  if [ "$record" = 1 ]; then
+    nodes="recorder,$nodes"
+    # A file keyed by node name: a -p on the command line would reach every node in it.
+    # The recorder shares the loop's thread: it writes after the step's last message (the
+    # controller's diagnostics, published after the command).
+    printf 'recorder:\n  ros__parameters:\n    output: "%s"\n    batch_topic: %s\n' \
+      "$out/bag" /motor_voltage_controller/diagnostics > "$out/recorder.yaml"
+    container_args=(--params-file "$out/recorder.yaml")
+  fi
+  ros2 run absmc_bringup graph_container --nodes "$nodes" --ros-args --params-file "$params" \
+    "${container_args[@]}" > "$out/logs/arm_sim.log" 2>&1 &
+  pids[arm_sim]=$!
+  record_in_container=$record
+  record=0
 else
+  if [ "$record" = 1 ]; then
+    start recorder absmc_bringup recorder -p "output:=$out/bag"
+  fi
   start ndo_observer ndo_observer ndo_node
   start trajectory_gen trajectory_gen trajectory_node
   start absmc_controller absmc_controller controller_node
@@ -156,6 +172,8 @@ if [ "$record" = 1 ]; then
   pids[recorder]=$recorder_pid
   sleep 1
   stop_all
+fi
+if [ "$record" = 1 ] || [ "${record_in_container:-0}" = 1 ]; then
   ros2 run absmc_analysis bag_metrics "$out/bag" --scenario "$scenario" \
     ${controller:+--controller "$controller"} --out "$out/metrics.json" \
     || fail "metrics from the bag failed"

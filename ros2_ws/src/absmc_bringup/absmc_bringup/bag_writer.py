@@ -253,7 +253,7 @@ class BagRecording:
         return handle
 
     def write(self, handle, data, receive_ns):
-        """Write one serialized message.
+        """Write one serialized message now (:meth:`log_time`, then :meth:`write_at`).
 
         Parameters
         ----------
@@ -270,19 +270,30 @@ class BagRecording:
         int
             The log time written, in ns.
         """
+        log_ns = self.log_time(handle, data, receive_ns)
+        self.write_at(handle, data, log_ns)
+        return log_ns
+
+    def log_time(self, handle, data, receive_ns):
+        """The log time of a message received now, in ns (arguments as :meth:`write`).
+
+        Taken on receipt, so a message written later keeps the time it arrived with.
+        """
         if self.timestamp == 'receive':
-            log_ns = receive_ns()
-        elif handle.stamped and len(data) >= 12:
+            return receive_ns()
+        if handle.stamped and len(data) >= 12:
             log_ns = read_stamp_ns(data)
             if self.latest_stamp_ns is None or log_ns > self.latest_stamp_ns:
                 self.latest_stamp_ns = log_ns
-        elif self.latest_stamp_ns is not None:
-            log_ns = self.latest_stamp_ns
-        else:
-            log_ns = receive_ns()
+            return log_ns
+        if self.latest_stamp_ns is not None:
+            return self.latest_stamp_ns
+        return receive_ns()
+
+    def write_at(self, handle, data, log_ns):
+        """Write one serialized message with the log time ``log_ns`` (ns)."""
         self._writer.write(handle.connection, max(log_ns, 0), data)
         handle.count += 1
-        return log_ns
 
     def counts(self):
         """Topic -> number of messages written so far."""

@@ -1,14 +1,18 @@
 """Several of the graph's nodes in one process, on one EventsExecutor (a component container).
 
 Each node keeps its name, parameters and topics, so the graph is the same; what changes is
-the process layout: messages between co-located nodes still go through DDS, but no process
-has to be woken up and scheduled per message, which is what limits five Python processes at
-1 kHz on two cores (see the README's benchmark)::
+the process layout: messages between co-located nodes still go through DDS, but Fast DDS
+hands them over in the publishing thread (intra-process), so no process has to be woken up
+and scheduled per message, which is what limits five Python processes at 1 kHz on two cores
+(see the README's benchmark). The recorder can join them (``recorder`` in ``--nodes``), as
+rosbag2's recorder component does, and then records without any inter-process traffic::
 
-    ros2 run absmc_bringup graph_container --nodes ndo_observer,trajectory_gen,\\
-        absmc_controller,arm_sim --ros-args --params-file params.yaml
+    ros2 run absmc_bringup graph_container --nodes recorder,ndo_observer,trajectory_gen,\\
+        absmc_controller,arm_sim --ros-args --params-file params.yaml \\
+        --params-file recorder.yaml
 
-The process ends when arm_sim (if it is in the container) finishes its run, or on SIGINT.
+The process ends when arm_sim (if it is in the container) finishes its run, or on SIGINT;
+a recorder in it closes its bag either way.
 """
 
 import argparse
@@ -22,23 +26,29 @@ from absmc_common.ros_node import run_nodes
 
 def _node_classes():
     # Imported on demand: each import pulls in that node's package.
+    from absmc_bringup.recorder_node import RecorderNode
     from absmc_controller.controller_node import ControllerNode
     from arm_sim.arm_sim_node import ArmSimNode
     from ndo_observer.ndo_node import NdoNode
     from trajectory_gen.trajectory_node import TrajectoryNode
-    return {graph.NODE_OBSERVER: NdoNode, graph.NODE_TRAJECTORY: TrajectoryNode,
-            graph.NODE_CONTROLLER: ControllerNode, graph.NODE_ARM_SIM: ArmSimNode}
+    return {graph.NODE_RECORDER: RecorderNode, graph.NODE_OBSERVER: NdoNode,
+            graph.NODE_TRAJECTORY: TrajectoryNode, graph.NODE_CONTROLLER: ControllerNode,
+            graph.NODE_ARM_SIM: ArmSimNode}
 
 
-NODE_NAMES = (graph.NODE_OBSERVER, graph.NODE_TRAJECTORY, graph.NODE_CONTROLLER,
-              graph.NODE_ARM_SIM)
+# In creation order: the recorder first, the plant last (it starts the run once the others
+# are there).
+NODE_NAMES = (graph.NODE_RECORDER, graph.NODE_OBSERVER, graph.NODE_TRAJECTORY,
+              graph.NODE_CONTROLLER, graph.NODE_ARM_SIM)
+LOOP_NODE_NAMES = NODE_NAMES[1:]
 
 
 def main(argv=None):
     argv = sys.argv if argv is None else argv
     parser = argparse.ArgumentParser(prog='graph_container', description=__doc__.splitlines()[0])
-    parser.add_argument('--nodes', default=','.join(NODE_NAMES),
-                        help='comma-separated node names, from: ' + ', '.join(NODE_NAMES))
+    parser.add_argument('--nodes', default=','.join(LOOP_NODE_NAMES),
+                        help='comma-separated node names, from: ' + ', '.join(NODE_NAMES)
+                        + ' (default: all but the recorder)')
     args = parser.parse_args(remove_ros_args(argv)[1:])
     names = [name.strip() for name in args.nodes.split(',') if name.strip()]
     unknown = [name for name in names if name not in NODE_NAMES]
@@ -46,7 +56,6 @@ def main(argv=None):
         parser.error(f'unknown node {unknown[0] if unknown else "(none)"!r}; expected names '
                      'from: ' + ', '.join(NODE_NAMES))
     classes = _node_classes()
-    # The plant last: it starts the run once the others are there.
     factories = [classes[name] for name in sorted(names, key=NODE_NAMES.index)]
     return run_nodes(factories, argv, 'graph_container', prepare=share_sim_time)
 

@@ -26,7 +26,10 @@ start of the run.
 
 The node runs on rclpy's EventsExecutor (absmc_common.ros_node.make_executor), spun in
 0.1 s slices; every message is written in its callback (a few microseconds: no queue or
-thread). Measured on a loaded 2-CPU machine: 8 topics at 1, 2 and 4 kHz (8k to 32k
+thread), or, with ``batch_topic``, kept and written when that topic's message arrives (at
+most MAX_BATCH kept), which scripts/run_experiment.sh uses when the recorder shares the
+loop's thread in a graph_container, so that it writes after each step's command rather
+than before it. Measured on a loaded 2-CPU machine: 8 topics at 1, 2 and 4 kHz (8k to 32k
 messages/s) from KEEP_LAST 100 publishers, recorded without a loss.
 
 SIGINT or SIGTERM stops discovery, then the messages already queued are still written
@@ -103,12 +106,17 @@ PARAMETERS = [
           'topic is subscribed anyway (steady clock)', 's', low=0.0, high=3600.0),
     Param('discovery_period', 0.1, 'period of the poll for publishers of topics not yet '
           'subscribed (steady clock)', 's', low=0.01, high=10.0),
+    Param('batch_topic', '', 'empty: every message is written in its callback; a topic: '
+          'messages are kept in memory and written when a message of this topic arrives '
+          '(the last topic of a control step, so that writing follows the loop instead of '
+          'delaying it when the recorder shares its thread)'),
     Param('drain_timeout', 1.0, 'after SIGINT/SIGTERM, longest time spent writing the '
           'messages still queued (ends earlier once the topics are quiet for 0.1 s)', 's',
           low=0.0, high=60.0),
 ]
 
 QUIET_PERIOD = 0.1  # s without a message that ends the drain after a stop request
+MAX_BATCH = 1000    # messages kept at most with batch_topic (its publisher may be gone)
 SPIN_SLICE = 0.1    # s per executor call: how soon a signal is noticed
 
 
@@ -166,6 +174,9 @@ class RecorderNode(Node):
         required = self._resolve_topics(values['topics'])
         self.optional = [t for t in self.requested if t not in required]
         self.drain_timeout = values['drain_timeout']
+        self._batch_topic = (self._resolve_topics([values['batch_topic']])[0]
+                             if values['batch_topic'] else None)
+        self._batch = []
         self.failed = None
         self.last_receive = None
         self._values = values
@@ -268,6 +279,19 @@ class RecorderNode(Node):
         write = self.recording.write
         now_ns = self._now_ns
         monotonic = time.monotonic
+        if self._batch_topic is not None:
+            log_time = self.recording.log_time
+            batch = self._batch
+            flush = handle.topic == self._batch_topic
+
+            def on_batched_message(data):
+                if self.failed is not None:
+                    return
+                batch.append((handle, data, log_time(handle, data, now_ns)))
+                if flush or len(batch) >= MAX_BATCH:
+                    self.flush()
+                self.last_receive = monotonic()
+            return on_batched_message
 
         def on_message(data):
             if self.failed is not None:
@@ -279,6 +303,17 @@ class RecorderNode(Node):
                 self.get_logger().error(self.failed)
             self.last_receive = monotonic()
         return on_message
+
+    def flush(self):
+        """Write the messages kept for the batch (see ``batch_topic``)."""
+        write_at = self.recording.write_at
+        try:
+            for handle, data, log_ns in self._batch:
+                write_at(handle, data, log_ns)
+        except Exception as error:  # disk full, closed bag: stop, keep what is written
+            self.failed = f'writing {handle.topic} failed: {error}'
+            self.get_logger().error(self.failed)
+        self._batch.clear()
 
     # --- the end ---------------------------------------------------------------------
     def info(self):
@@ -305,6 +340,8 @@ class RecorderNode(Node):
         if not self.recording.is_open:
             return self.recording.counts()
         self.stop_discovery()
+        if self.failed is None:
+            self.flush()
         try:
             counts = self.recording.close(self.info())
         except Exception as error:  # disk full: say so on one line, the bag is incomplete

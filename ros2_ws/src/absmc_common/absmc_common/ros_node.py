@@ -10,6 +10,9 @@ from rclpy.task import Future
 from absmc_common.errors import AbsmcError
 
 
+DRAIN_TIME = 0.2  # s spun after the last node finishes, for messages still queued
+
+
 def make_executor():
     """The executor for one node process: rclpy's EventsExecutor, much lighter per message."""
     from rclpy.experimental import EventsExecutor
@@ -61,6 +64,10 @@ def run_nodes(factories, args=None, label=None, prepare=None):
             executor.spin_until_future_complete(finished, timeout_sec=0.2)
         if finished.done():
             code = finished.result() or 0
+            # What the last sample sent is still queued for the other nodes here (a
+            # recorder in the same process): deliver it before they are destroyed.
+            if len(nodes) > 1 and rclpy.ok():
+                executor.spin_until_future_complete(Future(), timeout_sec=DRAIN_TIME)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except AbsmcError as error:

@@ -9,7 +9,6 @@ Usage::
     ros2 run arm_sim arm_sim_node --ros-args --params-file SCENARIO.yaml
 """
 
-from collections import deque
 import time
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -30,6 +29,7 @@ from absmc_common.ros_node import run_node
 from absmc_common.ros_parameters import declare_parameters
 from absmc_common.timing import period_to_ns
 from arm_sim.config import build_plant, PARAMETERS
+from arm_sim.loop_statistics import LatencyHistogram
 
 TOPIC_LOOP_STATISTICS = '/arm_sim/loop_statistics'
 LOOP_STATISTICS_LABELS = (
@@ -99,8 +99,8 @@ class ArmSimNode(Node):
             self._watchdog_active = False
             self._published_ns = 0
             self._fresh = False
-            # Bounded: the latency quantiles cover the last 60 000 samples (a minute).
-            self._latencies = deque(maxlen=60000)
+            # Constant time and memory per sample, quantiles to 1 us (loop_statistics).
+            self._latencies = LatencyHistogram(resolution_ns=1000)
             self._fresh_count = 0
             self._watchdog_samples = 0
             self._periods_missed = 0
@@ -202,7 +202,7 @@ class ArmSimNode(Node):
         self._latest_ns = now
         if not self._fresh:
             self._fresh = True
-            self._latencies.append(now - self._published_ns)
+            self._latencies.add(now - self._published_ns)
 
     # --- realtime ------------------------------------------------------------------------
     def _on_tick(self):
@@ -241,18 +241,17 @@ class ArmSimNode(Node):
     def loop_statistics(self):
         """Realtime loop figures since the start, keyed by LOOP_STATISTICS_LABELS."""
         samples = self.plant.step_index
-        latencies = np.array(self._latencies, dtype=float) * 1e-9
-        quantile = (lambda p: float(np.quantile(latencies, p))) if latencies.size else (
-            lambda p: float('nan'))
+        latencies = self._latencies
         wall = (time.monotonic_ns() - self._run_start_ns) * 1e-9
         return {
             'samples': float(samples),
             'mean_rate_hz': samples / wall if wall > 0 else 0.0,
             'periods_missed': float(self._periods_missed),
             'fresh_command_ratio': self._fresh_count / samples if samples else 0.0,
-            'latency_p50_s': quantile(0.5),
-            'latency_p99_s': quantile(0.99),
-            'latency_max_s': float(latencies.max()) if latencies.size else float('nan'),
+            'latency_p50_s': latencies.quantile(0.5) * 1e-9,
+            'latency_p99_s': latencies.quantile(0.99) * 1e-9,
+            'latency_max_s': (latencies.max_ns * 1e-9 if latencies.count
+                              else float('nan')),
             'command_age_max_s': self._age_max_ns * 1e-9,
             'watchdog_samples': float(self._watchdog_samples),
             'rejected_commands': float(self.rejected_commands),
