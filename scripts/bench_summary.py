@@ -9,7 +9,7 @@ import time
 import yaml
 
 LOCKSTEP = re.compile(r'run complete: (\d+) samples, ([\d.]+) s simulated in ([\d.]+) s wall')
-STATISTICS = re.compile(r'loop statistics: (.*)$')
+STATISTICS = re.compile(r'loop statistics: (.*)$', re.MULTILINE)
 PER_SAMPLE_TOPICS = ('/clock', '/joint_states', '/motor_states', '/disturbances/true')
 
 
