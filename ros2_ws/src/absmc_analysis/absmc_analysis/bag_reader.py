@@ -746,16 +746,17 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignmen
         ee_position=ee_position, ee_reference=ee_reference)
 
 
-def _end_effector_arrays(data, k):
+def _end_effector_arrays(data, k, stamps=None):
     """(ee_position, ee_reference), (k, 2, 3) m each, when the bag has all three topics.
 
-    The poses come from arm_sim with every sample, the reference from trajectory_gen with
-    every /reference; both are aligned by order, as the other per-sample topics.
+    The poses come from arm_sim with every sample, so they align by order; the reference
+    comes from trajectory_gen with every /reference: by order too, or, given the samples'
+    ``stamps`` (ns, a realtime run), the newest one logged at or before each stamp.
     """
     topics = (TOPIC_LEFT_EE_POSE, TOPIC_RIGHT_EE_POSE, TOPIC_EE_REFERENCE)
     if not all(topic in data for topic in topics):
         return None, None
-    counts = [len(data[topic]) for topic in topics]
+    counts = [len(data[topic]) for topic in (topics if stamps is None else topics[:2])]
     if min(counts) < k:
         _warn(data.warnings, f'end-effector topics hold {min(counts)} of {k} samples: '
               'end-effector metrics left out')
@@ -765,18 +766,24 @@ def _end_effector_arrays(data, k):
         for i, message in enumerate(data[topic].messages[:k]):
             point = message.pose.position
             position[i, row] = (point.x, point.y, point.z)
-    reference = _per_sample(data, TOPIC_EE_REFERENCE, (2, 3), 'arm 2 x axis 3')[:k]
-    return position, reference
+    reference = _per_sample(data, TOPIC_EE_REFERENCE, (2, 3), 'arm 2 x axis 3')
+    if stamps is None:
+        return position, reference[:k]
+    return position, _newest_logged(data[TOPIC_EE_REFERENCE].log_time_ns, reference, stamps)
+
+
+def _newest_logged(log_time_ns, values, stamps):
+    """values[i] of the newest message logged at or before each stamp (the first, before)."""
+    index = np.clip(np.searchsorted(log_time_ns, stamps, side='right') - 1, 0,
+                    log_time_ns.size - 1)
+    return values[index]
 
 
 def _time_aligned_trace(data, joints, arrays, labels, scenario, controller):
     """A Trace whose samples take each topic's newest message logged by their stamp."""
     stamps = joints.fields['stamp_ns']
-    aligned = {}
-    for topic, values in arrays.items():
-        log = data[topic].log_time_ns
-        index = np.clip(np.searchsorted(log, stamps, side='right') - 1, 0, log.size - 1)
-        aligned[topic] = values[index]
+    aligned = {topic: _newest_logged(data[topic].log_time_ns, values, stamps)
+               for topic, values in arrays.items()}
     # Motor states are published with the sample, so they align exactly: row 1 of sample
     # k + 1 is the voltage applied over [t_k, t_k+1]; the last sample keeps the command held.
     motors = arrays[TOPIC_MOTOR_STATES]
@@ -789,13 +796,14 @@ def _time_aligned_trace(data, joints, arrays, labels, scenario, controller):
           '(a realtime run): samples aligned by log time, command = the applied voltage')
     estimate = aligned.get(TOPIC_ESTIMATED_DISTURBANCES)
     diagnostics = aligned.get(TOPIC_CONTROLLER_DIAGNOSTICS)
+    ee_position, ee_reference = _end_effector_arrays(data, stamps.size, stamps)
     return Trace(
         time=stamps * 1e-9, joint_names=list(joints.names), position=joints.fields['position'],
         velocity=joints.fields['velocity'], current=motors[:, 0, :].copy(),
         reference=aligned[TOPIC_REFERENCE], command=command,
         true_disturbance=aligned[TOPIC_TRUE_DISTURBANCES], estimated_disturbance=estimate,
         diagnostics=diagnostics, diagnostic_labels=labels, scenario=scenario,
-        controller=controller)
+        controller=controller, ee_position=ee_position, ee_reference=ee_reference)
 
 
 def sample_period_of(data):

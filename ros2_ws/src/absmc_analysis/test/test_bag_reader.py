@@ -24,6 +24,10 @@ Clock = STORE.types['rosgraph_msgs/msg/Clock']
 Float64MultiArray = STORE.types['std_msgs/msg/Float64MultiArray']
 MultiArrayLayout = STORE.types['std_msgs/msg/MultiArrayLayout']
 MultiArrayDimension = STORE.types['std_msgs/msg/MultiArrayDimension']
+PoseStamped = STORE.types['geometry_msgs/msg/PoseStamped']
+Pose = STORE.types['geometry_msgs/msg/Pose']
+Point = STORE.types['geometry_msgs/msg/Point']
+Quaternion = STORE.types['geometry_msgs/msg/Quaternion']
 
 PERIOD_NS = 1_000_000
 NAMES = ['joint_1', 'joint_2']
@@ -56,6 +60,8 @@ def synthetic_run(k, n=2, seed=0):
         'truth': rng.normal(size=(k, 2, n)),
         'estimate': rng.normal(size=(k, 2, n)),
         'diagnostics': rng.normal(size=(k, 4, n)),
+        'ee_position': rng.normal(size=(k, 2, 3)),
+        'ee_reference': rng.normal(size=(k, 2, 3)),
     }
 
 
@@ -69,6 +75,17 @@ TOPICS = {
     '/motor_voltage_controller/commands': 'std_msgs/msg/Float64MultiArray',
     '/motor_voltage_controller/diagnostics': 'std_msgs/msg/Float64MultiArray',
 }
+DUAL_ARM_TOPICS = dict(TOPICS, **{
+    '/left_ee/pose': 'geometry_msgs/msg/PoseStamped',
+    '/right_ee/pose': 'geometry_msgs/msg/PoseStamped',
+    '/end_effector/reference': 'std_msgs/msg/Float64MultiArray',
+})
+
+
+def pose(stamp, frame, position):
+    return PoseStamped(header=Header(stamp=stamp, frame_id=frame),
+                       pose=Pose(position=Point(x=position[0], y=position[1], z=position[2]),
+                                 orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)))
 
 
 def sample_messages(run, i):
@@ -88,6 +105,9 @@ def sample_messages(run, i):
         '/motor_voltage_controller/commands': labelled((('joint', n),), run['command'][i]),
         '/motor_voltage_controller/diagnostics': labelled(
             (('s1,s2,s3,delta3', 4), ('joint', n)), run['diagnostics'][i]),
+        '/left_ee/pose': pose(stamp, 'left_base', run['ee_position'][i, 0]),
+        '/right_ee/pose': pose(stamp, 'right_base', run['ee_position'][i, 1]),
+        '/end_effector/reference': labelled((('arm', 2), ('axis', 3)), run['ee_reference'][i]),
     }
 
 
@@ -248,6 +268,20 @@ def test_unequal_counts_are_aligned_by_log_time(tmp_path):
         read_trace(short, alignment='order')
     held = read_trace(short)  # auto: counts too far apart for order, so by time
     np.testing.assert_array_equal(held.reference[40:], np.repeat(run['reference'][39:40], 10, 0))
+
+
+@pytest.mark.parametrize('alignment', ['order', 'time'])
+def test_end_effector_arrays_in_both_alignments(tmp_path, alignment):
+    run = synthetic_run(50)
+    # by time, the reference is late once (a realtime run): the sample holds the previous
+    skip = ('/end_effector/reference', 20) if alignment == 'time' else None
+    path = write_bag(tmp_path / 'bag', run, topics=DUAL_ARM_TOPICS, skip=skip)
+    trace = read_trace(path, alignment=alignment)
+    np.testing.assert_array_equal(trace.ee_position, run['ee_position'])
+    expected = run['ee_reference'].copy()
+    if alignment == 'time':
+        expected[20] = expected[19]
+    np.testing.assert_array_equal(trace.ee_reference, expected)
 
 
 def test_a_missing_sample_stamp_is_an_error(tmp_path):
