@@ -82,6 +82,9 @@ def test_metrics_from_the_bag_meet_the_paper_sim_targets(paper_sim_run):
     joint = metrics['per_joint']['joint_1']
     assert joint['max_error'] <= 5e-4
     assert joint['ndo_rel_rms_d3'] <= 0.05
+    # lockstep: every applied command was computed from the sample before (exact check)
+    freshness = metrics['command_freshness']
+    assert freshness['samples'] == 19999 and freshness['fresh'] == 19999, freshness
 
 
 def test_recorded_run_equals_the_offline_runner(paper_sim_run):
@@ -105,6 +108,8 @@ def test_every_controller_in_the_container_layout_equals_offline(tmp_path, contr
     assert trace.time.size == 5000
     np.testing.assert_allclose(trace.position, reference.position, rtol=0, atol=1e-9)
     np.testing.assert_allclose(trace.command, reference.command, rtol=0, atol=1e-9)
+    freshness = json.loads((out / 'metrics.json').read_text())['command_freshness']
+    assert freshness['fresh'] == freshness['samples'] == 4999, freshness
 
 
 def _wait_for_samples(out, timeout=60.0):

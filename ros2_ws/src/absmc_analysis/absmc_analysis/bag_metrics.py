@@ -8,6 +8,8 @@ so the two can be compared key by key.
 
 from absmc_analysis.bag_reader import read_bag, read_trace, sample_period_of
 from absmc_analysis.bag_reader import TRACE_OPTIONAL_TOPICS, TRACE_REQUIRED_TOPICS
+from absmc_analysis.errors import AnalysisError
+from absmc_analysis.freshness import command_freshness
 from absmc_analysis.metrics import ARM_METRIC_UNITS, compute_metrics, format_summary
 from absmc_analysis.metrics import METRIC_UNITS
 
@@ -61,7 +63,9 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         /joint_states stamps), ``window`` ([start, end] s), ``units`` (METRIC_UNITS),
         ``per_joint`` ({joint: {rms_error, max_error, itae, tv_u_per_s, rms_du_dt,
         max_abs_u, rms_u, ndo_rms_error_d2, ndo_rms_error_d3, ndo_rel_rms_d2,
-        ndo_rel_rms_d3}}), plus ``samples`` (aligned samples read) and ``bag_warnings``.
+        ndo_rel_rms_d3}}), plus ``samples`` (aligned samples read), ``command_freshness``
+        (:func:`absmc_analysis.freshness.command_freshness`, or None when the bag cannot
+        tell) and ``bag_warnings``.
 
     Raises
     ------
@@ -95,6 +99,13 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
     if 'per_arm' in metrics:
         document['per_arm_units'] = ARM_METRIC_UNITS
         document['per_arm'] = metrics['per_arm']
+    # Which state each applied command came from (1.0 in lockstep; realtime: the loop's
+    # real freshness), when the controller's diagnostics were recorded.
+    try:
+        document['command_freshness'] = command_freshness(data)
+    except AnalysisError as error:
+        document['command_freshness'] = None
+        document['bag_warnings'].append(f'command freshness not computed: {error}')
     return document
 
 

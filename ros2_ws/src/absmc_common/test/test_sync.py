@@ -22,35 +22,39 @@ def test_exact_refuses_streams_that_drift_apart():
         aligner.push('a', 2)
 
 
-def test_latest_waits_for_every_trigger_stream_whatever_the_order():
-    aligner = SampleAligner(('joints', 'motors', 'reference'), policy='latest',
-                            trigger=('joints', 'motors'))
+def test_newest_pairs_by_order_whatever_the_arrival_order():
+    aligner = SampleAligner(('joints', 'reference', 'estimate'), policy='newest')
+    assert aligner.push('reference', 'r0') is None
     assert aligner.push('joints', 'j0') is None
-    assert aligner.push('motors', 'm0') is None            # no reference yet
-    # The first sample is out once every stream has delivered.
-    assert aligner.push('reference', 'r0') == {'joints': 'j0', 'motors': 'm0', 'reference': 'r0'}
-    assert aligner.push('reference', 'r1') is None         # not a trigger
-    assert aligner.push('joints', 'j1') is None            # motors of 1 still missing
-    assert aligner.push('motors', 'm1') == {'joints': 'j1', 'motors': 'm1', 'reference': 'r1'}
-    # The next sample's halves arrive in the other order; the newest of each is used.
-    assert aligner.push('motors', 'm2') is None
-    assert aligner.push('reference', 'r2') is None
-    assert aligner.push('joints', 'j2') == {'joints': 'j2', 'motors': 'm2', 'reference': 'r2'}
-    assert aligner.released == 3
+    assert aligner.push('estimate', 'e0') == {'joints': 'j0', 'reference': 'r0',
+                                              'estimate': 'e0'}
+    # the reference of 1 arrives before the state of 1: still paired with sample 1
+    assert aligner.push('reference', 'r1') is None
+    assert aligner.push('estimate', 'e1') is None
+    assert aligner.push('joints', 'j1') == {'joints': 'j1', 'reference': 'r1',
+                                            'estimate': 'e1'}
+    assert (aligner.released, aligner.dropped) == (2, 0)
 
 
-def test_latest_with_every_stream_as_trigger_drops_stale_messages():
-    streams = ('joints', 'estimate')
-    aligner = SampleAligner(streams, policy='latest', trigger=streams)
+def test_newest_drops_a_sample_that_completes_after_a_newer_state():
+    aligner = SampleAligner(('joints', 'estimate'), policy='newest')
     aligner.push('joints', 'j0')
-    assert aligner.push('estimate', 'e0') == {'joints': 'j0', 'estimate': 'e0'}
-    aligner.push('joints', 'j1')
-    aligner.push('joints', 'j2')                           # the estimate of 1 is late
-    assert aligner.push('estimate', 'e2') == {'joints': 'j2', 'estimate': 'e2'}
+    aligner.push('joints', 'j1')                      # the estimate of 0 is late
+    assert aligner.push('estimate', 'e0') is None     # 0 is stale: dropped, never mixed
+    assert aligner.push('estimate', 'e1') == {'joints': 'j1', 'estimate': 'e1'}
+    assert (aligner.released, aligner.dropped) == (1, 1)
+    # several stale samples at once: only the newest complete one is released
+    for k in (2, 3, 4):
+        aligner.push('joints', f'j{k}')
+    aligner.push('estimate', 'e2')
+    aligner.push('estimate', 'e3')
+    assert aligner.pending() == {'joints': 1, 'estimate': 0}
+    assert aligner.push('estimate', 'e4') == {'joints': 'j4', 'estimate': 'e4'}
+    assert aligner.dropped == 3
 
 
 def test_bad_arguments_name_the_value():
-    with pytest.raises(ValueError, match="policy: expected exact or latest, got 'newest'"):
-        SampleAligner(('a',), policy='newest')
-    with pytest.raises(ValueError, match=r"trigger: \['c'\] are not among the streams"):
-        SampleAligner(('a', 'b'), policy='latest', trigger=('a', 'c'))
+    with pytest.raises(ValueError, match="policy: expected exact or newest, got 'latest'"):
+        SampleAligner(('a',), policy='latest')
+    with pytest.raises(ValueError, match=r"lead: 'c' is not among the streams"):
+        SampleAligner(('a', 'b'), policy='newest', lead='c')

@@ -40,12 +40,12 @@ class ControllerNode(Node):
         streams = ['joints', 'motors', 'reference']
         if self.controller.uses_observer:
             streams.append('estimate')
-        # Realtime: step once every input has delivered anew (x_k, the reference for t_k and
-        # D_hat_k, whatever order they arrive in); a late input holds the step back, so the
-        # plant keeps its last command rather than one computed from stale inputs.
+        # u_k from x_k, the reference for t_k and D_hat_k, paired by order (the arrays carry
+        # no stamp). Realtime: a sample completed after the plant has published a newer
+        # state is dropped, not computed: the plant has moved on.
         self._aligner = SampleAligner(
-            streams, policy='exact' if values['mode'] == 'lockstep' else 'latest',
-            trigger=streams)
+            streams, policy='exact' if values['mode'] == 'lockstep' else 'newest',
+            lead='joints')
         self._command_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS,
                                                   GRAPH_QOS)
         self._diagnostics_pub = self.create_publisher(

@@ -33,7 +33,7 @@ from arm_sim.loop_statistics import LatencyHistogram
 
 TOPIC_LOOP_STATISTICS = '/arm_sim/loop_statistics'
 LOOP_STATISTICS_LABELS = (
-    'samples', 'mean_rate_hz', 'periods_missed', 'fresh_command_ratio', 'latency_p50_s',
+    'samples', 'mean_rate_hz', 'periods_missed', 'command_in_time_ratio', 'latency_p50_s',
     'latency_p99_s', 'latency_max_s', 'command_age_max_s', 'watchdog_samples', 'rejected_commands')
 
 
@@ -98,10 +98,10 @@ class ArmSimNode(Node):
             self._command_timeout_ns = int(values['command_timeout'] * 1e9)
             self._watchdog_active = False
             self._published_ns = 0
-            self._fresh = False
+            self._answered = False
             # Constant time and memory per sample, quantiles to 1 us (loop_statistics).
             self._latencies = LatencyHistogram(resolution_ns=1000)
-            self._fresh_count = 0
+            self._in_time_count = 0
             self._watchdog_samples = 0
             self._periods_missed = 0
             self._last_tick_ns = None
@@ -200,8 +200,8 @@ class ArmSimNode(Node):
         now = time.monotonic_ns()
         self._latest = command
         self._latest_ns = now
-        if not self._fresh:
-            self._fresh = True
+        if not self._answered:
+            self._answered = True
             self._latencies.add(now - self._published_ns)
 
     # --- realtime ------------------------------------------------------------------------
@@ -219,7 +219,7 @@ class ArmSimNode(Node):
                 self._watchdog_active = False
                 self.get_logger().info('commands are back; watchdog released')
             command = self._latest
-            self._fresh_count += self._fresh
+            self._in_time_count += self._answered
             self._age_max_ns = max(self._age_max_ns, now - self._latest_ns)
         else:
             if not self._watchdog_active and self._latest is not None:
@@ -228,7 +228,7 @@ class ArmSimNode(Node):
             self._watchdog_active = self._latest is not None
             self._watchdog_samples += 1
             command = np.zeros(self.joint_count)
-        self._fresh = False
+        self._answered = False
         running = self._advance(command)
         self._published_ns = time.monotonic_ns()
         if not running or self.plant.step_index % self._stats_period_steps == 0:
@@ -247,7 +247,7 @@ class ArmSimNode(Node):
             'samples': float(samples),
             'mean_rate_hz': samples / wall if wall > 0 else 0.0,
             'periods_missed': float(self._periods_missed),
-            'fresh_command_ratio': self._fresh_count / samples if samples else 0.0,
+            'command_in_time_ratio': self._in_time_count / samples if samples else 0.0,
             'latency_p50_s': latencies.quantile(0.5) * 1e-9,
             'latency_p99_s': latencies.quantile(0.99) * 1e-9,
             'latency_max_s': (latencies.max_ns * 1e-9 if latencies.count

@@ -34,10 +34,9 @@ class NdoNode(Node):
         self.period_ns = period_to_ns(values['sample_period'])
         self.observer = build_observer(values, n)
         self.rejected = 0
-        # Realtime: step once both halves of the new sample (q, dq and i, u_k-1) are in.
-        self._aligner = SampleAligner(
-            ('joints', 'motors'), policy='exact' if values['mode'] == 'lockstep' else 'latest',
-            trigger=('joints', 'motors'))
+        # Every sample in order, in both modes: the observer's recursion steps one sample at
+        # a time (x_k with u_k-1), so it must not skip one, even when it falls behind.
+        self._aligner = SampleAligner(('joints', 'motors'), policy='exact')
         self._estimate_pub = self.create_publisher(
             Float64MultiArray, graph.TOPIC_ESTIMATED_DISTURBANCES, GRAPH_QOS)
         # CDR bytes in and out (absmc_common.cdr), not rclpy message objects: cheaper.

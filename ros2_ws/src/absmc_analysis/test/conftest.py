@@ -1,0 +1,6 @@
+"""The package's tests import their shared helpers (synthetic_bags) from this folder."""
+
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
