@@ -26,13 +26,14 @@ import numpy as np
 import pytest
 
 from absmc_analysis.metrics import ARM_METRIC_UNITS, compute_metrics, ee_error
-from absmc_analysis.metrics import injected_estimate_error, recovery_times
+from absmc_analysis.metrics import recovery_times
 from absmc_analysis.metrics import reference_holds, Trace
 from absmc_bringup.offline import metrics_document, run
 from absmc_bringup.scenario import Scenario
 from absmc_common import graph
 from arm_sim import dual_arm_plant, robot_model
 from arm_sim.disturbances import DisturbanceSet
+import dual_arm_targets as targets
 
 GRAVITY = dual_arm_plant.GRAVITY
 HAND_MASS = robot_model.HAND_MASS
@@ -57,10 +58,6 @@ def runs():
     return get
 
 
-def arm(document, side):
-    return document['per_arm'][side]
-
-
 def world_positions(trace):
     """Hand (flange) positions in the world frame, (K, 2, 3) m, from the base-frame ones.
 
@@ -79,15 +76,14 @@ def world_positions(trace):
 @pytest.mark.parametrize('side', ['left', 'right'])
 def test_exp1_absmc_end_effector_rms_error_within_1_mm(runs, side):
     _, _, document = runs('exp1_circle', 'absmc')
-    assert arm(document, side)['ee_rms_error_m'] <= 1e-3, arm(document, side)
+    targets.assert_exp1_within_1_mm(document, side)
 
 
 @pytest.mark.parametrize('side', ['left', 'right'])
 def test_exp1_absmc_is_10_times_better_than_pid_rc(runs, side):
     _, _, absmc = runs('exp1_circle', 'absmc')
     _, _, pid_rc = runs('exp1_circle', 'pid_rc')
-    a, p = arm(absmc, side)['ee_rms_error_m'], arm(pid_rc, side)['ee_rms_error_m']
-    assert p >= 10.0 * a, f'{side}: pid_rc {p:.3e} m, absmc {a:.3e} m, ratio {p / a:.2f}'
+    targets.assert_exp1_10_times_better_than_pid_rc(absmc, pid_rc, side)
 
 
 def test_exp1_references_are_the_circles(runs):
@@ -106,22 +102,18 @@ def test_exp1_references_are_the_circles(runs):
 # --- exp2_disturbance -----------------------------------------------------------------------
 def test_exp2_left_peak_error_in_the_disturbance_windows_within_5_mm(runs):
     _, _, document = runs('exp2_disturbance', 'absmc')
-    assert arm(document, 'left')['ee_peak_error_disturbed_m'] <= 5e-3, arm(document, 'left')
+    targets.assert_exp2_left_peak_within_5_mm(document)
 
 
 def test_exp2_left_recovers_under_1_mm_within_half_a_second(runs):
     scenario, _, document = runs('exp2_disturbance', 'absmc')
-    times = arm(document, 'left')['recovery_time_s']
-    assert len(times) == len(scenario.experiment['disturbance_windows']) == 4
-    assert all(t is not None and t <= 0.5 for t in times), times
+    targets.assert_exp2_left_recovers_within_half_a_second(scenario, document)
 
 
 def test_exp2_right_arm_within_10_percent_of_an_undisturbed_run(runs):
     _, _, disturbed = runs('exp2_disturbance', 'absmc')
     _, _, undisturbed = runs('exp2_disturbance', 'absmc', 'undisturbed')
-    for key in ('ee_rms_error_m', 'ee_max_error_m'):
-        a, b = arm(disturbed, 'right')[key], arm(undisturbed, 'right')[key]
-        assert abs(a - b) <= 0.1 * b, (key, a, b)
+    targets.assert_exp2_right_arm_within_10_percent(disturbed, undisturbed)
 
 
 def test_exp2_disturbances_do_act_on_the_left_arm(runs):
@@ -138,21 +130,13 @@ def test_exp2_disturbances_do_act_on_the_left_arm(runs):
 def test_exp2_ndo_estimates_the_injected_torque_within_10_percent(runs):
     scenario, disturbed, _ = runs('exp2_disturbance', 'absmc')
     _, undisturbed, _ = runs('exp2_disturbance', 'absmc', 'undisturbed')
-    joint = 'left_joint_2'
-    j = scenario.joint_names.index(joint)
-    mt = scenario.nodes[graph.NODE_OBSERVER]['model.Mt'][j]
-    error = injected_estimate_error(disturbed, undisturbed, joint, 2.0 / mt, 4.2, 5.999)
-    assert error <= 0.1, error
+    targets.assert_exp2_torque_estimated_within_10_percent(scenario, disturbed, undisturbed)
 
 
 # --- exp3_box -------------------------------------------------------------------------------
 def test_exp3_every_waypoint_held_within_2_mm(runs):
     _, _, document = runs('exp3_box', 'absmc')
-    for side in ('left', 'right'):
-        metrics = arm(document, side)
-        # start hold (from 1 s), the 5 stops and the final hold of the box_carry path
-        assert len(metrics['waypoint_errors_m']) >= 5, metrics
-        assert metrics['waypoint_error_max_m'] <= 2e-3, metrics
+    targets.assert_exp3_waypoints_within_2_mm(document)
 
 
 def test_exp3_box_never_slips(runs):

@@ -25,10 +25,10 @@ import numpy as np
 import pytest
 
 from absmc_analysis.bag_reader import read_trace
-from absmc_analysis.metrics import injected_estimate_error
 from absmc_bringup import offline
 from absmc_bringup.scenario import Scenario
 from absmc_common import graph
+import dual_arm_targets as targets
 from graph_helpers import subprocess_environment
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -66,10 +66,6 @@ def graph_runs(tmp_path_factory):
     return get
 
 
-def arm(document, side):
-    return document['per_arm'][side]
-
-
 @pytest.mark.parametrize('name, controller, variant', [
     ('exp1_circle', 'absmc', None), ('exp1_circle', 'pid_rc', None),
     ('exp2_disturbance', 'absmc', None), ('exp2_disturbance', 'absmc', 'undisturbed'),
@@ -83,43 +79,31 @@ def test_graph_run_equals_the_offline_runner(graph_runs, name, controller, varia
     np.testing.assert_allclose(trace.ee_position, reference.ee_position, rtol=0, atol=1e-9)
     expected = offline.metrics_document(reference, scenario, 'offline')
     for side in ('left', 'right'):
-        assert arm(document, side)['ee_rms_error_m'] == pytest.approx(
-            arm(expected, side)['ee_rms_error_m'], rel=1e-6)
+        assert targets.arm(document, side)['ee_rms_error_m'] == pytest.approx(
+            targets.arm(expected, side)['ee_rms_error_m'], rel=1e-6)
 
 
 @pytest.mark.parametrize('side', ['left', 'right'])
 def test_exp1_graph_absmc_within_1_mm_and_10_times_better_than_pid_rc(graph_runs, side):
     _, _, absmc = graph_runs('exp1_circle', 'absmc')
     _, _, pid_rc = graph_runs('exp1_circle', 'pid_rc')
-    a, p = arm(absmc, side)['ee_rms_error_m'], arm(pid_rc, side)['ee_rms_error_m']
-    assert a <= 1e-3, arm(absmc, side)
-    assert p >= 10.0 * a, f'{side}: pid_rc {p:.3e} m, absmc {a:.3e} m, ratio {p / a:.2f}'
+    targets.assert_exp1_within_1_mm(absmc, side)
+    targets.assert_exp1_10_times_better_than_pid_rc(absmc, pid_rc, side)
 
 
 def test_exp2_graph_left_arm_peak_and_recovery(graph_runs):
     scenario, _, document = graph_runs('exp2_disturbance', 'absmc')
-    left = arm(document, 'left')
-    assert left['ee_peak_error_disturbed_m'] <= 5e-3, left
-    times = left['recovery_time_s']
-    assert len(times) == len(scenario.experiment['disturbance_windows']) == 4
-    assert all(t is not None and t <= 0.5 for t in times), times
+    targets.assert_exp2_left_peak_within_5_mm(document)
+    targets.assert_exp2_left_recovers_within_half_a_second(scenario, document)
 
 
 def test_exp2_graph_right_arm_unaffected_and_torque_estimated(graph_runs):
     scenario, disturbed, document = graph_runs('exp2_disturbance', 'absmc')
     _, undisturbed, baseline = graph_runs('exp2_disturbance', 'absmc', 'undisturbed')
-    for key in ('ee_rms_error_m', 'ee_max_error_m'):
-        a, b = arm(document, 'right')[key], arm(baseline, 'right')[key]
-        assert abs(a - b) <= 0.1 * b, (key, a, b)
-    joint = 'left_joint_2'
-    mt = scenario.nodes[graph.NODE_OBSERVER]['model.Mt'][scenario.joint_names.index(joint)]
-    error = injected_estimate_error(disturbed, undisturbed, joint, 2.0 / mt, 4.2, 5.999)
-    assert error <= 0.1, error
+    targets.assert_exp2_right_arm_within_10_percent(document, baseline)
+    targets.assert_exp2_torque_estimated_within_10_percent(scenario, disturbed, undisturbed)
 
 
 def test_exp3_graph_every_waypoint_held_within_2_mm(graph_runs):
     _, _, document = graph_runs('exp3_box', 'absmc')
-    for side in ('left', 'right'):
-        metrics = arm(document, side)
-        assert len(metrics['waypoint_errors_m']) >= 5, metrics
-        assert metrics['waypoint_error_max_m'] <= 2e-3, metrics
+    targets.assert_exp3_waypoints_within_2_mm(document)

@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
-from synthetic_bags import synthetic_run, TOPICS, write_bag
 
 from absmc_analysis.bag_reader import read_bag
 from absmc_analysis.errors import AnalysisError
 from absmc_analysis.freshness import command_freshness
+from synthetic_bags import synthetic_run, TOPICS, write_bag
 
 
 def consistent_run(k, late=(), watchdog=()):

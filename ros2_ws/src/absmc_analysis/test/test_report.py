@@ -17,6 +17,7 @@ from absmc_analysis import plots, reevaluate, report
 from absmc_analysis.metrics import compute_metrics, Trace
 from absmc_bringup import offline
 from absmc_bringup.scenario import find_scenario, Scenario
+from synthetic_bags import TOPICS
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 EVALUATION_START = 1.0
@@ -74,18 +75,8 @@ def write_run_bag(trace, path, skip_topics=(), samples=None):
     n = len(trace.joint_names)
     writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
     writer.open()
-    topics = {
-        '/clock': 'rosgraph_msgs/msg/Clock',
-        '/joint_states': 'sensor_msgs/msg/JointState',
-        '/motor_states': 'std_msgs/msg/Float64MultiArray',
-        '/disturbances/true': 'std_msgs/msg/Float64MultiArray',
-        '/disturbances/estimate': 'std_msgs/msg/Float64MultiArray',
-        '/reference': 'std_msgs/msg/Float64MultiArray',
-        '/motor_voltage_controller/commands': 'std_msgs/msg/Float64MultiArray',
-        '/motor_voltage_controller/diagnostics': 'std_msgs/msg/Float64MultiArray',
-    }
     connections = {topic: writer.add_connection(topic, msgtype, typestore=STORE)
-                   for topic, msgtype in topics.items() if topic not in skip_topics}
+                   for topic, msgtype in TOPICS.items() if topic not in skip_topics}
     applied = np.zeros_like(trace.command)
     applied[1:] = trace.command[:-1]
     labels = ','.join(trace.diagnostic_labels)
