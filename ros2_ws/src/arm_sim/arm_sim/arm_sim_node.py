@@ -52,6 +52,7 @@ class ArmSimNode(Node):
         self.total_steps = int(round(duration * 1e9 / self.period_ns)) if duration else None
         self.finished = Future()
         self.applied = np.zeros(self.joint_count)
+        self._evaluation_pending = False
         self.rejected_commands = 0
         self._startup_deadline = time.monotonic() + values['startup_timeout']
         self._wait_for_subscribers = values['wait_for_subscribers']
@@ -139,6 +140,7 @@ class ArmSimNode(Node):
 
     # --- the sample ----------------------------------------------------------------------
     def _publish_sample(self):
+        """What the loop needs of sample k: /clock, /joint_states, /motor_states."""
         plant = self.plant
         t_ns = plant.time_ns
         self._clock_pub.publish(self._clock_encoder.encode(t_ns))
@@ -148,6 +150,20 @@ class ArmSimNode(Node):
         self._motor_values[0] = i
         self._motor_values[1] = self.applied
         self._motor_pub.publish(self._motor_encoder.encode(self._motor_values))
+        self._evaluation_pending = True
+
+    def _publish_evaluation(self):
+        """What only evaluation needs of sample k (true disturbances, poses, wrenches).
+
+        Published once the command for k is in (or at the next tick without one), before the
+        plant steps: off the state-to-command path, which in one process would otherwise
+        wait behind these messages and their deliveries.
+        """
+        if not self._evaluation_pending:
+            return
+        self._evaluation_pending = False
+        plant = self.plant
+        t_ns = plant.time_ns
         self._truth_pub.publish(self._truth_encoder.encode(plant.true_disturbance()))
         if self._ee_pose_pubs:
             poses = plant.end_effector_poses()
@@ -195,6 +211,7 @@ class ArmSimNode(Node):
         if command is None or self.finished.done() or not self._started:
             return
         if self.mode == 'lockstep':
+            self._publish_evaluation()
             self._advance(command)
             return
         now = time.monotonic_ns()
@@ -203,6 +220,7 @@ class ArmSimNode(Node):
         if not self._answered:
             self._answered = True
             self._latencies.add(now - self._published_ns)
+            self._publish_evaluation()
 
     # --- realtime ------------------------------------------------------------------------
     def _on_tick(self):
@@ -229,6 +247,7 @@ class ArmSimNode(Node):
             self._watchdog_samples += 1
             command = np.zeros(self.joint_count)
         self._answered = False
+        self._publish_evaluation()
         running = self._advance(command)
         self._published_ns = time.monotonic_ns()
         if not running or self.plant.step_index % self._stats_period_steps == 0:
