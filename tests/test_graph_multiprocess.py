@@ -124,9 +124,11 @@ def _wait_for_samples(out, timeout=60.0):
     return False
 
 
-def test_ctrl_c_stops_the_graph_and_keeps_the_bag(tmp_path):
+@pytest.mark.parametrize('layout', ['processes', 'container'])
+def test_ctrl_c_stops_the_graph_and_keeps_the_bag(tmp_path, layout):
     out = tmp_path / 'interrupted'
-    process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--out', str(out)],
+    process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--layout', layout, '--out',
+                                str(out)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                env=ENVIRONMENT)
     try:
@@ -141,6 +143,20 @@ def test_ctrl_c_stops_the_graph_and_keeps_the_bag(tmp_path):
     assert _graph_processes(out) == []
     trace = read_trace(out / 'bag')
     assert 100 < trace.time.size < 20000
+
+
+def test_realtime_container_run_accounts_for_every_command(tmp_path):
+    scenario = _short_scenario(tmp_path, 3.0)
+    out = tmp_path / 'realtime'
+    result = _run(out, str(scenario), '--mode', 'realtime', '--layout', 'container')
+    assert result.returncode == 0, result.stdout + result.stderr
+    log = (out / 'logs' / 'arm_sim.log').read_text()
+    assert 'loop statistics: samples 3000' in log and 'command_in_time_ratio' in log
+    freshness = json.loads((out / 'metrics.json').read_text())['command_freshness']
+    # every applied voltage is a recorded command (or the watchdog's 0 V before the first),
+    # and the exact check finds the commands computed from the sample before
+    assert freshness['samples'] == 2999 and freshness['unmatched'] <= 50, freshness
+    assert freshness['fresh'] > 0, freshness
 
 
 def test_a_crashing_node_stops_the_graph_with_the_reason(tmp_path):
