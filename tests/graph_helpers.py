@@ -28,6 +28,28 @@ def subprocess_environment():
     return environment
 
 
+_IN_PROCESS_GRAPHS = [0]
+
+
+def in_process_domain():
+    """A DDS domain for one in-process graph (rclpy.init(domain_id=...)), new on each call.
+
+    A graph whose test failed can outlive it in the DDS layer (the traceback keeps its
+    objects), with transient-local history that a later graph in the same domain would
+    receive; 1..99, apart from the subprocess domains (100..199) and the default 0.
+    """
+    _IN_PROCESS_GRAPHS[0] += 1
+    return 1 + (os.getpid() * 7 + _IN_PROCESS_GRAPHS[0]) % 99
+
+
+def drain(executor, seconds=0.2):
+    """Spin a little more: what the last sample sent is still queued for the others."""
+    import time
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.02)
+
+
 class Collector:
     """Subscribes to the graph's per-sample topics and keeps every message's data."""
 
@@ -72,7 +94,8 @@ def run_in_process(params_file, timeout_s=120.0):
     from trajectory_gen.trajectory_node import TrajectoryNode
 
     context = rclpy.Context()
-    rclpy.init(args=['--ros-args', '--params-file', str(params_file)], context=context)
+    rclpy.init(args=['--ros-args', '--params-file', str(params_file)], context=context,
+               domain_id=in_process_domain())
     try:
         nodes = []
         for node_class in (NdoNode, TrajectoryNode, ControllerNode):
@@ -85,6 +108,7 @@ def run_in_process(params_file, timeout_s=120.0):
             executor.add_node(node)
         executor.spin_until_future_complete(arm.finished, timeout_sec=timeout_s)
         code = arm.finished.result() if arm.finished.done() else None
+        drain(executor)
         controller = nodes[2]
         for node in nodes + [probe, arm]:
             node.destroy_node()

@@ -34,6 +34,7 @@ from absmc_common import graph
 from arm_sim import dual_arm_plant, robot_model
 from arm_sim.disturbances import DisturbanceSet
 import dual_arm_targets as targets
+from graph_helpers import drain, in_process_domain
 
 GRAVITY = dual_arm_plant.GRAVITY
 HAND_MASS = robot_model.HAND_MASS
@@ -404,7 +405,8 @@ def test_graph_publishes_poses_and_wrenches_as_offline(tmp_path):
                                         graph.TOPIC_LEFT_WRIST_WRENCH,
                                         graph.TOPIC_RIGHT_WRIST_WRENCH)}
     context = rclpy.Context()
-    rclpy.init(args=['--ros-args', '--params-file', str(params)], context=context)
+    rclpy.init(args=['--ros-args', '--params-file', str(params)], context=context,
+               domain_id=in_process_domain())
     try:
         nodes = [cls(context=context) for cls in (NdoNode, TrajectoryNode, ControllerNode)]
         probe = rclpy.create_node('test_dual_arm_probe', context=context)
@@ -421,6 +423,7 @@ def test_graph_publishes_poses_and_wrenches_as_offline(tmp_path):
             executor.add_node(node)
         executor.spin_until_future_complete(arm_node.finished, timeout_sec=120.0)
         assert arm_node.finished.done() and arm_node.finished.result() == 0
+        drain(executor)         # the last sample's poses and wrenches follow its command
         for node in nodes + [probe, arm_node]:
             node.destroy_node()
     finally:

@@ -10,7 +10,7 @@ import pytest
 from absmc_bringup import offline
 from absmc_bringup.prepare import prepare
 from absmc_controller.controllers import CONTROLLER_TYPES
-from graph_helpers import isolate_ros_domain, run_in_process
+from graph_helpers import in_process_domain, isolate_ros_domain, run_in_process
 
 isolate_ros_domain()
 
@@ -61,7 +61,7 @@ def test_running_plant_rejects_bad_commands(tmp_path):
     scenario = prepare('paper_sim', tmp_path)
     context = rclpy.Context()
     rclpy.init(args=['--ros-args', '--params-file', str(tmp_path / 'params.yaml')],
-               context=context)
+               context=context, domain_id=in_process_domain())
     created = []
     try:
         arm = ArmSimNode(context=context)
@@ -115,7 +115,8 @@ def test_realtime_watchdog_applies_zero_volts_and_releases(tmp_path):
     scenario = scenario.with_overrides({'arm_sim': {'duration': 0.0, 'command_timeout': 0.05}})
     params = scenario.write_parameter_file(tmp_path / 'params.yaml')
     context = rclpy.Context()
-    rclpy.init(args=['--ros-args', '--params-file', str(params)], context=context)
+    rclpy.init(args=['--ros-args', '--params-file', str(params)], context=context,
+               domain_id=in_process_domain())
     created = []
     try:
         arm = ArmSimNode(context=context)

@@ -28,7 +28,7 @@ from std_msgs.msg import Float64MultiArray
 
 from absmc_bringup import player_node
 from absmc_bringup.player_node import playback_qos, PlayerNode, RecordedBag
-from graph_helpers import isolate_ros_domain
+from graph_helpers import in_process_domain, isolate_ros_domain
 
 # Read by rclpy.init (each test's context) and inherited by the player processes.
 isolate_ros_domain()
@@ -338,7 +338,8 @@ def record_graph_run(tmp_path, duration=1.5):
     params = scenario.write_parameter_file(tmp_path / 'params.yaml')
     bag = tmp_path / 'bag'
     context = rclpy.Context()
-    rclpy.init(args=['--ros-args', '--params-file', str(params)], context=context)
+    rclpy.init(args=['--ros-args', '--params-file', str(params)], context=context,
+               domain_id=in_process_domain())
     try:
         nodes = [node_class(context=context)
                  for node_class in (NdoNode, TrajectoryNode, ControllerNode)]
