@@ -8,9 +8,9 @@ bytes directly: XCDR1 (plain CDR), as rmw_fastrtps and rosbag2 use, with a 4-byt
 encapsulation header and every primitive aligned to its size relative to the end of that
 header. Up to 8 bytes after the last field are accepted: rclpy's serializer sizes a message
 by an estimate that counts alignment before empty sequences, and leaves the rest unwritten.
-rclpy publishes ``bytes`` as they are
-(``Publisher.publish`` takes them) and hands raw subscriptions ``bytes``, so the wire
-format, the topic types and the recorded bags are unchanged.
+rclpy publishes ``bytes`` as they are (``Publisher.publish`` takes them) and hands raw
+subscriptions ``bytes``, so the wire format, the topic types and the recorded bags are
+unchanged.
 
 Encoders hold one buffer laid out once for a fixed shape; ``encode`` writes the changing
 fields in place and returns a copy. Decoders walk any valid message (either byte order) and
