@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Benchmark of the report on a long run: a synthetic 60 s bag of the 14-joint dual arm.
 
-Writes, with rosbags' Writer (rosbag2 version 9, MCAP storage, as the recorder does), a bag
+Writes, with rosbags' Writer (rosbag2 version 9, MCAP storage, as the recorder does) and the
+nodes' own CDR encoders (absmc_common.cdr), a bag
 of every topic the graph publishes for the dual arm at 1 kHz: /clock, /joint_states,
 /motor_states, /disturbances/true, /disturbances/estimate, /reference,
 /motor_voltage_controller/commands and /diagnostics (s1, s2, s3, delta3), plus the
@@ -28,6 +29,9 @@ import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 
+from absmc_common.cdr import ClockEncoder, JointStateEncoder, MultiArrayEncoder
+from absmc_common.cdr import PoseStampedEncoder, WrenchStampedEncoder
+
 SIDES = ('left', 'right')
 
 
@@ -38,39 +42,10 @@ def joint_names(count):
     return [f'joint_{k + 1}' for k in range(count)]
 
 
-class ArrayMessages:
-    """Float64MultiArray messages of one layout: a fixed CDR prefix, then the data bytes."""
-
-    def __init__(self, store, dims):
-        shape = [size for _, size in dims]
-        size = int(np.prod(shape))
-        types = store.types
-        stride = size
-        dim_messages = []
-        for label, count in dims:
-            dim_messages.append(types['std_msgs/msg/MultiArrayDimension'](
-                label=label, size=count, stride=stride))
-            stride //= max(count, 1)
-        message = types['std_msgs/msg/Float64MultiArray'](
-            layout=types['std_msgs/msg/MultiArrayLayout'](dim=dim_messages, data_offset=0),
-            data=np.zeros(size))
-        raw = bytes(store.serialize_cdr(message, 'std_msgs/msg/Float64MultiArray'))
-        self.prefix = raw[:len(raw) - 8 * size]
-        self.size = size
-        check = types['std_msgs/msg/Float64MultiArray'](
-            layout=message.layout, data=np.arange(size, dtype=float))
-        assert self.encode(np.arange(size, dtype=float)) == bytes(
-            store.serialize_cdr(check, 'std_msgs/msg/Float64MultiArray'))
-
-    def encode(self, values):
-        return self.prefix + np.ascontiguousarray(values, '<f8').tobytes()
-
-
 def write_bag(path, duration=60.0, joints=14, period_ns=1_000_000, seed=1):
     """Write the synthetic bag; return (message count, seconds taken)."""
     start = time.perf_counter()
     store = get_typestore(Stores.ROS2_JAZZY)
-    types = store.types
     names = joint_names(joints)
     n = len(names)
     steps = int(round(duration * 1e9 / period_ns))
@@ -98,58 +73,43 @@ def write_bag(path, duration=60.0, joints=14, period_ns=1_000_000, seed=1):
     joint_states = add('/joint_states', 'sensor_msgs/msg/JointState')
     arrays = [
         (add('/motor_states', 'std_msgs/msg/Float64MultiArray'),
-         ArrayMessages(store, [('quantity', 2), ('joint', n)]), motor),
+         MultiArrayEncoder([('quantity', 2), ('joint', n)]), motor),
         (add('/disturbances/true', 'std_msgs/msg/Float64MultiArray'),
-         ArrayMessages(store, [('channel', 2), ('joint', n)]), truth),
+         MultiArrayEncoder([('channel', 2), ('joint', n)]), truth),
     ]
     poses = [add(f'/{side}_ee/pose', 'geometry_msgs/msg/PoseStamped') for side in SIDES]
     wrenches = [add(f'/{side}_wrist/wrench', 'geometry_msgs/msg/WrenchStamped')
                 for side in SIDES]
     later = [
         (add('/disturbances/estimate', 'std_msgs/msg/Float64MultiArray'),
-         ArrayMessages(store, [('channel', 2), ('joint', n)]), estimate),
+         MultiArrayEncoder([('channel', 2), ('joint', n)]), estimate),
         (add('/reference', 'std_msgs/msg/Float64MultiArray'),
-         ArrayMessages(store, [('derivative', 4), ('joint', n)]), ref),
+         MultiArrayEncoder([('derivative', 4), ('joint', n)]), ref),
         (add('/motor_voltage_controller/commands', 'std_msgs/msg/Float64MultiArray'),
-         ArrayMessages(store, [('joint', n)]), command),
+         MultiArrayEncoder([('joint', n)]), command),
         (add('/motor_voltage_controller/diagnostics', 'std_msgs/msg/Float64MultiArray'),
-         ArrayMessages(store, [('s1,s2,s3,delta3', 4), ('joint', n)]), diagnostics),
+         MultiArrayEncoder([('s1,s2,s3,delta3', 4), ('joint', n)]), diagnostics),
     ]
-    Time = types['builtin_interfaces/msg/Time']
-    Header = types['std_msgs/msg/Header']
-    JointState = types['sensor_msgs/msg/JointState']
-    Pose = types['geometry_msgs/msg/Pose']
-    Point = types['geometry_msgs/msg/Point']
-    Quaternion = types['geometry_msgs/msg/Quaternion']
-    Wrench = types['geometry_msgs/msg/Wrench']
-    Vector3 = types['geometry_msgs/msg/Vector3']
+    clock_encoder = ClockEncoder()
+    joint_encoder = JointStateEncoder(names)
+    pose_encoders = [PoseStampedEncoder(f'{side}_base') for side in SIDES]
+    wrench_encoders = [WrenchStampedEncoder(f'{side}_ee') for side in SIDES]
+    orientation = np.array([0.0, 0.0, 0.0, 1.0])
+    force, torque = np.array([0.0, 0.0, -9.81]), np.zeros(3)
     effort = np.zeros(n)
     count = 0
     write = writer.write
-    serialize = store.serialize_cdr
     for k in range(steps):
         stamp_ns = k * period_ns
-        stamp = Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
-        write(clock, stamp_ns, bytes(serialize(types['rosgraph_msgs/msg/Clock'](clock=stamp),
-                                               'rosgraph_msgs/msg/Clock')))
-        message = JointState(header=Header(stamp=stamp, frame_id=''), name=names,
-                             position=position[k], velocity=velocity[k], effort=effort)
-        write(joint_states, stamp_ns, bytes(serialize(message, 'sensor_msgs/msg/JointState')))
+        write(clock, stamp_ns, clock_encoder.encode(stamp_ns))
+        write(joint_states, stamp_ns,
+              joint_encoder.encode(stamp_ns, position[k], velocity[k], effort))
         for connection, encoder, values in arrays:
             write(connection, stamp_ns, encoder.encode(values[k]))
-        for row, side in enumerate(SIDES):
-            pose = types['geometry_msgs/msg/PoseStamped'](
-                header=Header(stamp=stamp, frame_id=f'{side}_base'),
-                pose=Pose(position=Point(x=0.5, y=0.1 * row, z=float(np.sin(t[k]))),
-                          orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)))
-            write(poses[row], stamp_ns,
-                  bytes(serialize(pose, 'geometry_msgs/msg/PoseStamped')))
-            wrench = types['geometry_msgs/msg/WrenchStamped'](
-                header=Header(stamp=stamp, frame_id=f'{side}_ee'),
-                wrench=Wrench(force=Vector3(x=0.0, y=0.0, z=-9.81),
-                              torque=Vector3(x=0.0, y=0.0, z=0.0)))
-            write(wrenches[row], stamp_ns,
-                  bytes(serialize(wrench, 'geometry_msgs/msg/WrenchStamped')))
+        for row in range(len(SIDES)):
+            write(poses[row], stamp_ns, pose_encoders[row].encode(
+                stamp_ns, [0.5, 0.1 * row, float(np.sin(t[k]))], orientation))
+            write(wrenches[row], stamp_ns, wrench_encoders[row].encode(stamp_ns, force, torque))
         for connection, encoder, values in later:
             write(connection, stamp_ns, encoder.encode(values[k]))
         count += 12
