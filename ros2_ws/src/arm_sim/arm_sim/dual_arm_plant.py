@@ -96,6 +96,7 @@ import pybullet
 
 from absmc_common.motor_model import MotorJointModel
 from absmc_common.parameters import per_joint
+from absmc_common.resources import Closing
 from absmc_common.timing import ns_to_s
 from arm_sim import robot_model
 from arm_sim.disturbances import DisturbanceSet
@@ -519,7 +520,7 @@ def motor_parameter_values(posture=NOMINAL_POSTURE, urdf_path=None):
 
 
 # --- the plant ---------------------------------------------------------------------------
-class DualArmPlant:
+class DualArmPlant(Closing):
     """The dual-arm humanoid: 14 DC-motor joints, multibody dynamics by PyBullet.
 
     Same interface as :class:`arm_sim.plant.AnalyticJointPlant`.
@@ -801,18 +802,6 @@ class DualArmPlant:
             shutil.rmtree(self._box_directory, ignore_errors=True)
             self._box_directory = None
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # interpreter shutdown: pybullet may already be gone
-            pass
-
     # --- interface of AnalyticJointPlant -------------------------------------------------
     @property
     def joint_count(self):
@@ -879,6 +868,11 @@ class DualArmPlant:
     def _ensure_open(self):
         if self._client is None:
             raise ArmSimError('the dual-arm plant is closed')
+
+    def _ensure_box(self):
+        self._ensure_open()
+        if self.box is None:
+            raise ArmSimError('the plant carries no box (box mass 0)')
 
     def true_disturbance(self):
         """True lumped disturbances at the current sample, as the NDO should estimate them.
@@ -1085,9 +1079,7 @@ class DualArmPlant:
         ArmSimError
             Without a box.
         """
-        self._ensure_open()
-        if self.box is None:
-            raise ArmSimError('the plant carries no box (box mass 0)')
+        self._ensure_box()
         state = pybullet.getLinkState(self._body, self._box_link, computeForwardKinematics=True,
                                       physicsClientId=self._client)
         return Pose(*_link_frame(state))
@@ -1107,9 +1099,7 @@ class DualArmPlant:
         ArmSimError
             Without a box.
         """
-        self._ensure_open()
-        if self.box is None:
-            raise ArmSimError('the plant carries no box (box mass 0)')
+        self._ensure_box()
         position_error, rotation_error, _, _ = self._weld_error()
         return (self._sample[2].wrench.copy(), float(np.linalg.norm(position_error)),
                 float(np.linalg.norm(rotation_error)))

@@ -57,6 +57,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 import pybullet
 
+from absmc_common.resources import Closing
 from absmc_common.timing import ns_to_s
 from arm_sim.errors import ArmSimError
 from arm_sim.plant import checked_command
@@ -165,7 +166,7 @@ def single_link_urdf(joint_names, inertia, gravity_coefficient, link_mass=LINK_M
     return '\n'.join(lines) + '\n'
 
 
-class PyBulletSingleLinkPlant:
+class PyBulletSingleLinkPlant(Closing):
     """n DC-motor joints of eq. (1), mechanics by PyBullet, with injected disturbances.
 
     Same interface as :class:`arm_sim.plant.AnalyticJointPlant`.
@@ -269,18 +270,6 @@ class PyBulletSingleLinkPlant:
             if pybullet.isConnected(physicsClientId=self._client):
                 pybullet.disconnect(physicsClientId=self._client)
             self._client = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # interpreter shutdown: pybullet may already be gone
-            pass
 
     # --- interface of AnalyticJointPlant -------------------------------------------------
     @property

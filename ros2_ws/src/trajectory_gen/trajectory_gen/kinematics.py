@@ -30,6 +30,7 @@ joint path numerically is then legitimate.
 
 import numpy as np
 
+from absmc_common.resources import Closing
 from arm_sim import robot_model
 from trajectory_gen.errors import TrajectoryError
 
@@ -65,7 +66,7 @@ def orientation_error(rotation, target):
     return 0.5 * np.array((m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]))
 
 
-class DualArmKinematics:
+class DualArmKinematics(Closing):
     """Hand poses, Jacobians and inverse kinematics of both arms, in their base frames.
 
     Parameters
@@ -162,18 +163,6 @@ class DualArmKinematics:
         client, self._client = getattr(self, '_client', None), None
         if client is not None and client >= 0 and self._pb.isConnected(physicsClientId=client):
             self._pb.disconnect(physicsClientId=client)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # interpreter shutdown: pybullet may already be gone
-            pass
 
     def _check_side(self, side):
         if side not in SIDES:
