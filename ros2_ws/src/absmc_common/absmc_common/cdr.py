@@ -224,7 +224,7 @@ class _Reader:
         self.little = raw[1] == 1
         self.float64 = np.dtype('<f8' if self.little else '>f8')
         self._u32 = struct.Struct('<I' if self.little else '>I')
-        self._time = struct.Struct('<iI' if self.little else '>iI')
+        self.time_struct = struct.Struct('<iI' if self.little else '>iI')
         self.position = _BODY
 
     def _need(self, size, field):
@@ -257,7 +257,7 @@ class _Reader:
     def stamp_ns(self):
         self.align(4)
         self._need(8, 'header.stamp')
-        sec, nanosec = self._time.unpack_from(self.raw, self.position)
+        sec, nanosec = self.time_struct.unpack_from(self.raw, self.position)
         self.position += 8
         return sec * 1_000_000_000 + nanosec
 
@@ -353,17 +353,16 @@ class JointStateDecoder(_Cached):
 
     def decode(self, raw):
         if self._hit(raw):
-            stamp = self._time.unpack_from(raw, self._stamp_offset)
-            arrays = [np.frombuffer(raw, self._dtype, count, offset)
-                      for offset, count in self._arrays]
-            return JointStateSample(stamp[0] * 1_000_000_000 + stamp[1], self._names,
-                                    *arrays)
+            sec, nanosec = self._time.unpack_from(raw, _BODY)
+            return JointStateSample(sec * 1_000_000_000 + nanosec, self._names, *(
+                np.frombuffer(raw, self._dtype, count, offset) for offset, count in self._arrays))
         reader = _Reader(raw, 'JointState')
         stamp_ns = reader.stamp_ns()
         reader.string('header.frame_id')
         names = tuple(reader.string(f'name[{index}]')
                       for index in range(reader.uint32('name length')))
-        constant, start, arrays = [], reader.position, []
+        # The stamp changes every sample; the header, frame id, names and lengths do not.
+        constant, start, arrays = [(0, _BODY)], _BODY + 8, []
         for field in self._FIELDS:
             offset, count = reader.doubles(field)
             constant.append((start, offset))
@@ -371,10 +370,8 @@ class JointStateDecoder(_Cached):
             arrays.append((offset, count))
         reader.check_end('effort')
         self._names, self._arrays, self._dtype = names, arrays, reader.float64
-        self._stamp_offset = 4
-        self._time = struct.Struct('<iI' if reader.little else '>iI')
-        # The stamp changes every sample; frame id, names and lengths do not.
-        self._remember(raw, [(0, 4), (12, arrays[0][0])] + constant[1:])
+        self._time = reader.time_struct
+        self._remember(raw, constant)
         return JointStateSample(stamp_ns, names, *(
             np.frombuffer(raw, reader.float64, count, offset) for offset, count in arrays))
 
