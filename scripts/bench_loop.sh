@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Loop benchmark on this machine, recording on: lockstep real-time factor, realtime loop
 # figures, recorder drops, and the offline runner's steps per second as the ceiling, for
-# both process layouts. Prints a Markdown table (and writes it to OUT/bench_loop.md).
+# both process layouts; then the floor that rclpy and Fast DDS set on this machine
+# (scripts/bench_plumbing.py: the container's messages without any computation). Prints
+# Markdown tables (and writes them to OUT/bench_loop.md).
 #
 #   scripts/bench_loop.sh [--scenario paper_sim] [--duration 20] [--out DIR]
 set -euo pipefail
@@ -42,4 +44,8 @@ for layout in processes container; do
       || echo "bench_loop: the $mode $layout run failed (see $out/${mode}_${layout}.log)" >&2
   done
 done
-python "$root/scripts/bench_summary.py" "$out" | tee "$out/bench_loop.md"
+{
+  python "$root/scripts/bench_summary.py" "$out"
+  printf '\nThe plumbing alone (scripts/bench_plumbing.py, one process):\n\n'
+  python "$root/scripts/bench_plumbing.py"
+} | tee "$out/bench_loop.md"

@@ -127,25 +127,26 @@ def test_realtime_watchdog_applies_zero_volts_and_releases(tmp_path):
         executor.add_node(arm)
         executor.add_node(sender)
 
-        def spin_for(seconds, command=None):
-            deadline = time.monotonic() + seconds
-            while time.monotonic() < deadline:
+        def spin_until(condition, what, command=None, timeout=20.0):
+            # Conditions, not durations: a slow or loaded machine steps fewer samples per s.
+            deadline = time.monotonic() + timeout
+            while not condition():
+                assert time.monotonic() < deadline, f'{what} within {timeout} s'
                 if command is not None:
                     publisher.publish(Float64MultiArray(data=[command]))
                 executor.spin_once(timeout_sec=0.002)
 
-        spin_for(0.5, command=0.25)
-        assert arm.plant.step_index > 50, 'the realtime plant does not step'
+        spin_until(lambda: arm.plant.step_index > 50, 'the realtime plant steps', 0.25)
         np.testing.assert_array_equal(arm.applied, [0.25])
         assert not arm._watchdog_active
-        spin_for(0.5)  # commands stop: after 50 ms the watchdog holds 0 V
-        assert arm._watchdog_active
-        np.testing.assert_array_equal(arm.applied, [0.0])
+        # Commands stop: after command_timeout (50 ms) the watchdog holds 0 V.
+        spin_until(lambda: arm._watchdog_active, 'the watchdog engages')
+        assert arm._last_tick_ns - arm._latest_ns > 0.05e9, 'engaged before command_timeout'
+        spin_until(lambda: arm.applied[0] == 0.0, 'the plant applies 0 V')
         engaged = arm._watchdog_samples
         assert engaged > 0
-        spin_for(0.3, command=-0.5)  # commands return: released
-        assert not arm._watchdog_active
-        np.testing.assert_array_equal(arm.applied, [-0.5])
+        spin_until(lambda: not arm._watchdog_active, 'commands return: released', -0.5)
+        spin_until(lambda: arm.applied[0] == -0.5, 'the plant applies the new command', -0.5)
         assert arm.loop_statistics()['watchdog_samples'] >= engaged
     finally:
         # Destroyed explicitly: a node left to the garbage collector keeps its DDS writers,
