@@ -6,8 +6,9 @@ pairing as arm_sim, ndo_observer, trajectory_gen, absmc_controller and the recor
 callbacks only count and publish pre-encoded bytes: no plant, observer, control law or bag.
 It then runs the loop in lockstep (a sample is published once the previous command is in)
 and in realtime (a 1 kHz steady-clock timer, as arm_sim's), with and without the recorder's
-eight subscriptions, and prints steps per second, CPU per step, and for realtime the mean
-rate and the share of samples whose command arrived before the next tick::
+eight subscriptions, with the container's one shared /clock subscription and with rclpy's
+one per node, and prints steps per second (for realtime, the mean rate), CPU per step, and
+for realtime the share of samples whose command arrived before the next tick::
 
     source scripts/env.sh && python scripts/bench_plumbing.py [--steps 5000] [--duration 5]
 
@@ -35,6 +36,7 @@ from std_msgs.msg import Float64MultiArray
 from absmc_common import graph
 from absmc_common.cdr import ClockEncoder, JointStateEncoder, MultiArrayEncoder
 from absmc_common.ros_messages import GRAPH_QOS
+from absmc_common.sim_time import share_sim_time
 
 PERIOD_NS = 1_000_000
 ONE_JOINT = (('joint', 1),)
@@ -194,12 +196,14 @@ class Recorder(Node):
                                      raw=True)
 
 
-def run(mode, record, steps, duration_s):
+def run(mode, record, steps, duration_s, shared_clock=True):
     """One run in a fresh context; returns (samples, wall s, CPU s, in-time share)."""
     rclpy.init()
     nodes = ([Recorder()] if record else []) + [Observer(), Trajectory(), Controller()]
     plant = Plant(mode, steps, duration_s)
     nodes.append(plant)
+    if shared_clock:
+        share_sim_time(nodes)
     executor = EventsExecutor()
     for node in nodes:
         executor.add_node(node)
@@ -226,13 +230,18 @@ def main(argv=None):
     options = parser.parse_args(argv)
     # A domain of its own: a graph running beside it on the shared one would mix in.
     os.environ['ROS_DOMAIN_ID'] = str(60 + os.getpid() % 40)
-    print('| mode | recorder subscriptions | steps/s | CPU per step (us) | command in time |')
-    print('|---|---|---|---|---|')
+    print('| mode | recorder subscriptions | /clock subscriptions | steps/s | CPU per step (us) '
+          '| command in time |')
+    print('|---|---|---|---|---|---|')
+    # The container's configuration (one raw /clock subscription, absmc_common.sim_time)
+    # with and without the recorder, then rclpy's default of one per node on sim time.
     for mode in ('lockstep', 'realtime'):
-        for record in (False, True):
-            samples, wall, cpu, in_time = run(mode, record, options.steps, options.duration)
+        for record, shared in ((False, True), (True, True), (True, False)):
+            samples, wall, cpu, in_time = run(mode, record, options.steps, options.duration,
+                                              shared)
             in_time = f'{100 * in_time:.1f} %' if mode == 'realtime' else ''
-            print(f'| {mode} | {"yes" if record else "no"} | {samples / wall:.1f} | '
+            print(f'| {mode} | {"yes" if record else "no"} | '
+                  f'{"one, shared" if shared else "one per node"} | {samples / wall:.1f} | '
                   f'{1e6 * cpu / samples:.0f} | {in_time} |')
             sys.stdout.flush()
     return 0

@@ -4,7 +4,8 @@ Each node keeps its name, parameters and topics, so the graph is the same; what 
 the process layout: messages between co-located nodes still go through DDS, but Fast DDS
 hands them over in the publishing thread (intra-process), so no process has to be woken up
 and scheduled per message, which is what limits five Python processes at 1 kHz on two cores
-(see the README's benchmark). The recorder can join them (``recorder`` in ``--nodes``), as
+(see the README's benchmark), and the nodes on sim time share one /clock subscription
+(absmc_common.sim_time). The recorder can join them (``recorder`` in ``--nodes``), as
 rosbag2's recorder component does, and then records without any inter-process traffic::
 
     ros2 run absmc_bringup graph_container --nodes recorder,ndo_observer,trajectory_gen,\\
@@ -57,22 +58,7 @@ def main(argv=None):
                      'from: ' + ', '.join(NODE_NAMES))
     classes = _node_classes()
     factories = [classes[name] for name in sorted(names, key=NODE_NAMES.index)]
-    return run_nodes(factories, argv, 'graph_container', prepare=share_sim_time)
-
-
-def share_sim_time(nodes):
-    """Drive every node's clock from the first node's /clock subscription.
-
-    Each rclpy node on sim time subscribes to /clock itself; in one process that is one
-    message and callback per node per sample for the same time. rclpy's TimeSource can
-    drive several clocks (attach_clock), so one subscription serves them all.
-    """
-    owner = nodes[0]._time_source
-    if not owner.ros_time_is_active:
-        return
-    for node in nodes[1:]:
-        node._time_source.detach_node()
-        owner.attach_clock(node.get_clock())
+    return run_nodes(factories, argv, 'graph_container')
 
 
 if __name__ == '__main__':

@@ -8,6 +8,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.task import Future
 
 from absmc_common.errors import AbsmcError
+from absmc_common.sim_time import share_sim_time
 
 
 DRAIN_TIME = 0.2  # s spun after the last node finishes, for messages still queued
@@ -22,9 +23,11 @@ def make_executor():
 def run_nodes(factories, args=None, label=None, prepare=None):
     """Create the nodes in order and spin them together until shutdown.
 
-    The run ends on SIGINT, SIGTERM or external shutdown (exit code 0), or when the last
-    node has a ``finished`` future and it completes (its result is the exit code). A
-    configuration error (AbsmcError) at start-up is printed on one line: exit code 2.
+    The nodes on sim time share one raw /clock subscription
+    (:func:`absmc_common.sim_time.share_sim_time`). The run ends on SIGINT, SIGTERM or
+    external shutdown (exit code 0), or when the last node has a ``finished`` future and it
+    completes (its result is the exit code). A configuration error (AbsmcError) at start-up
+    is printed on one line: exit code 2.
 
     Parameters
     ----------
@@ -49,6 +52,7 @@ def run_nodes(factories, args=None, label=None, prepare=None):
     try:
         for factory in factories:
             nodes.append(factory())
+        share_sim_time(nodes)
         if prepare is not None:
             prepare(nodes)
         executor = make_executor()
