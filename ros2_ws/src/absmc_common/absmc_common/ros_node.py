@@ -20,7 +20,7 @@ def make_executor():
     return EventsExecutor()
 
 
-def run_nodes(factories, args=None, label=None, prepare=None):
+def run_nodes(factories, args=None, label=None):
     """Create the nodes in order and spin them together until shutdown.
 
     The nodes on sim time share one raw /clock subscription
@@ -37,8 +37,6 @@ def run_nodes(factories, args=None, label=None, prepare=None):
         Command-line arguments for rclpy.init.
     label : str, optional
         Name used in error messages (default: the first factory's name).
-    prepare : callable, optional
-        Called with the list of nodes once they all exist, before spinning.
 
     Returns
     -------
@@ -53,8 +51,6 @@ def run_nodes(factories, args=None, label=None, prepare=None):
         for factory in factories:
             nodes.append(factory())
         share_sim_time(nodes)
-        if prepare is not None:
-            prepare(nodes)
         executor = make_executor()
         for node in nodes:
             executor.add_node(node)
