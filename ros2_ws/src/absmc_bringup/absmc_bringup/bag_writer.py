@@ -29,13 +29,18 @@ timestamp mode) is stored as JSON under the custom-data key
 :data:`RECORDER_INFO_KEY` of ``metadata.yaml`` (and of the MCAP's rosbag2 metadata record).
 """
 
+from array import array
+from collections import defaultdict
+from io import BytesIO
 import json
 from pathlib import Path
 import struct
+import sys
 
 from rosbags.interfaces import (Nodetype, Qos, QosDurability, QosHistory, QosLiveliness,
                                 QosReliability, QosTime)
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.rosbag2.storage_mcap import McapWriter, PendingChunk
 from rosbags.typesys import get_typestore, Stores
 
 from absmc_bringup.errors import BringupError
@@ -48,6 +53,91 @@ _NS_PER_S = 1_000_000_000
 _STAMP_LE = struct.Struct('<iI')
 _STAMP_BE = struct.Struct('>iI')
 _STAMP_TYPES = ('std_msgs/msg/Header', 'builtin_interfaces/msg/Time')
+
+
+# MCAP records (https://mcap.dev/spec): opcode u8 and length u64, then the fields.
+_MESSAGE_HEADER = struct.Struct('<BQHIQQ')   # 0x05: channel id, sequence, log/publish time
+_MESSAGE_FIELDS = _MESSAGE_HEADER.size - 9
+_INDEX_HEADER = struct.Struct('<BQHI')       # 0x07: channel id, byte length of the entries
+
+
+def _new_indexes():
+    """Channel id -> flat uint64 array of (log time, offset) pairs, in MCAP's byte order."""
+    if sys.byteorder != 'little':  # array.tobytes() writes the machine's order
+        raise BagWriteError('the packed MCAP writer needs a little-endian machine')
+    return defaultdict(lambda: array('Q'))
+
+
+class _PackedMcapWriter(McapWriter):
+    """rosbags' MCAP storage with each record packed in one struct call.
+
+    rosbags (0.11.9, pinned) writes every integer of a record with its own call; per
+    message that cost about as much as the rest of the recorder, and closing a 1 MiB chunk
+    (two integers per message in the message indexes) stalled the 1 kHz loop for several
+    periods. This class writes the same bytes (tests compare the files byte for byte) and
+    keeps rosbags' bookkeeping, except that a chunk's message index per channel is a flat
+    array of (log time, offset) pairs, written out at once.
+    """
+
+    def __init__(self, path, compression):
+        super().__init__(path, compression)
+        self.chunk.msgs = _new_indexes()
+
+    def write(self, connection, timestamp, data):
+        self.message_start_time = min(timestamp, self.message_start_time)
+        self.message_end_time = max(timestamp, self.message_end_time)
+        self.channel_stats[connection.id] += 1
+        chunk = self.chunk
+        chunk.message_start_time = min(timestamp, chunk.message_start_time)
+        chunk.message_end_time = max(timestamp, chunk.message_end_time)
+        bio = chunk.bio
+        index = chunk.msgs[connection.id]
+        index.append(timestamp)
+        index.append(bio.tell())
+        bio.write(_MESSAGE_HEADER.pack(0x05, _MESSAGE_FIELDS + len(data), connection.id, 0,
+                                       timestamp, timestamp))
+        bio.write(data)
+        if bio.tell() > 2**20:
+            self.close_chunk()
+
+    def close_chunk(self):
+        chunk = self.chunk
+        records = chunk.bio.getvalue()
+        compressed = self.compressor(records)
+        compression = self.compression.encode()
+        # Chunk (0x06): time range, uncompressed size, CRC (0: not computed, as rosbags),
+        # compression, compressed records.
+        body = (struct.pack('<QQQII', chunk.message_start_time, chunk.message_end_time,
+                            len(records), 0, len(compression))
+                + compression + struct.pack('<Q', len(compressed)))
+        chunk_start = self.bio.tell()
+        self.bio.write(struct.pack('<BQ', 0x06, len(body) + len(compressed)))
+        self.bio.write(body)
+        self.bio.write(compressed)
+        chunk_end = self.bio.tell()
+        # One message index (0x07) per channel: (log time, offset) of each message.
+        offsets = []
+        for cid, index in chunk.msgs.items():
+            offsets.append((cid, self.bio.tell()))
+            self.bio.write(_INDEX_HEADER.pack(0x07, 6 + 8 * len(index), cid, 8 * len(index)))
+            self.bio.write(index.tobytes())
+        # The chunk index for the summary, as rosbags keeps it (a BytesIO at its end).
+        summary = BytesIO()
+        summary.write(struct.pack('<QQQQI', chunk.message_start_time, chunk.message_end_time,
+                                  chunk_start, chunk_end - chunk_start, 10 * len(offsets)))
+        for cid, offset in offsets:
+            summary.write(struct.pack('<HQ', cid, offset))
+        summary.write(struct.pack('<QI', self.bio.tell() - chunk_end, len(compression)))
+        summary.write(compression)
+        summary.write(struct.pack('<QQ', len(compressed), len(records)))
+        self.chunks.append(summary)
+        self.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), _new_indexes())
+
+
+class _PackedWriter(Writer):
+    """rosbags' rosbag2 Writer on :class:`_PackedMcapWriter`."""
+
+    STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: _PackedMcapWriter}
 
 
 class BagWriteError(BringupError):
@@ -169,7 +259,8 @@ class BagRecording:
         """
         if self.path.exists():
             raise BagWriteError(f'bag {str(self.path)!r} exists already; choose a new output')
-        writer = Writer(self.path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
+        writer = _PackedWriter(self.path, version=BAG_VERSION,
+                               storage_plugin=StoragePlugin.MCAP)
         try:
             writer.open()
         except (WriterError, OSError) as error:

@@ -106,6 +106,46 @@ def test_writer_refusals(tmp_path):
             recording.add_topic('/a', TYPES[ARRAY_TOPIC])
 
 
+def test_packed_mcap_storage_writes_rosbags_bytes(tmp_path):
+    # The recorder's MCAP storage packs each record at once; the bag must be the very bytes
+    # rosbags' own storage writes: several chunks (1 MiB each), topics whose messages
+    # interleave, log times out of order, messages of several sizes.
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    qos = [qos_from_fields('keep_last', 100, 'reliable', 'transient_local')]
+    rng = np.random.default_rng(3)
+    messages = []
+    for k in range(30_000):
+        t_ns = k * 1_000_000 + int(rng.integers(-3, 4)) * 1_000_000
+        topic = TOPICS[k % 3]
+        if topic == '/clock':
+            data = clock_bytes(max(t_ns, 0))
+        else:
+            data = array_bytes(rng.normal(size=int(rng.integers(1, 40))))
+        messages.append((topic, max(t_ns, 0), data))
+    bags = {}
+    for label, writer_class in (('rosbags', Writer), ('packed', bag_writer._PackedWriter)):
+        path = tmp_path / label / 'bag'
+        path.parent.mkdir()
+        writer = writer_class(path, version=9, storage_plugin=StoragePlugin.MCAP)
+        writer.open()
+        connections = {topic: writer.add_connection(topic, TYPES[topic], typestore=STORE,
+                                                    offered_qos_profiles=qos)
+                       for topic in TOPICS}
+        for topic, t_ns, data in messages:
+            writer.write(connections[topic], t_ns, data)
+        writer.close()
+        bags[label] = path
+    mcap = {label: (path / 'bag.mcap').read_bytes() for label, path in bags.items()}
+    assert len(mcap['rosbags']) > 3 * 2**20
+    assert mcap['packed'] == mcap['rosbags']
+    assert ((bags['packed'] / 'metadata.yaml').read_text()
+            == (bags['rosbags'] / 'metadata.yaml').read_text())
+    # and BagRecording writes with it
+    recording = BagRecording(tmp_path / 'recording').open()
+    assert isinstance(recording._writer, bag_writer._PackedWriter)
+    recording.close()
+
+
 # --- the node, over DDS --------------------------------------------------------------------
 import rclpy  # noqa: E402,I100  (after the domain is chosen)
 
