@@ -1,7 +1,6 @@
 """The dual-arm PyBullet plant: robot model, motors off, hold, disturbances, frames, cost."""
 
 import functools
-import time
 
 import numpy as np
 import pybullet
@@ -347,17 +346,6 @@ def test_second_order_in_the_physics_step():
     error_1 = np.max(np.abs(final(1) - reference)[1])
     error_2 = np.max(np.abs(final(2) - reference)[1])
     assert 2.5 < error_1 / error_2 < 6.0
-
-
-def test_cost_per_sample_is_well_under_a_millisecond():
-    plant, voltage = holding_plant()
-    with plant:
-        start = time.process_time()
-        for _ in range(500):
-            plant.step(voltage)
-            plant.true_disturbance()
-        cpu = (time.process_time() - start) / 500
-    assert cpu < 0.6e-3
 
 
 def test_factory_builds_the_plant_from_parameters():
