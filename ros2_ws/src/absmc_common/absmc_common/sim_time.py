@@ -2,8 +2,8 @@
 
 rclpy gives each node on ``use_sim_time`` a TimeSource of its own, which subscribes to
 /clock and turns every message into Python objects (message, two Time objects) before it
-sets the node's clock. At 1 kHz with four nodes in one process that was a third of the
-container's ROS plumbing (scripts/bench_plumbing.py). Here one raw subscription reads
+sets the node's clock. At 1 kHz with four nodes in one process that was a fifth to a third
+of the container's ROS plumbing (scripts/bench_plumbing.py). Here one raw subscription reads
 the 12-byte Clock message (absmc_common.cdr) and sets the clock of every node on sim time,
 exactly as their TimeSources would have.
 """
