@@ -71,10 +71,10 @@ def _new_indexes():
 class _PackedMcapWriter(McapWriter):
     """rosbags' MCAP storage with each record packed in one struct call.
 
-    rosbags (0.11.9, pinned) writes every integer of a record with its own call; per
-    message that cost about as much as the rest of the recorder, and closing a 1 MiB chunk
-    (two integers per message in the message indexes) stalled the 1 kHz loop for several
-    periods. This class writes the same bytes (tests compare the files byte for byte) and
+    rosbags (0.11.9, pinned) writes every integer of a record with its own call: 11 to 13
+    us per message here, and closing a 1 MiB chunk (two integers per message in its message
+    indexes) held the 1 kHz loop for about 12 ms (scripts/bench_bag_writer.py). This class
+    writes the same bytes (tests compare the files byte for byte) and
     keeps rosbags' bookkeeping, except that a chunk's message index per channel is a flat
     array of (log time, offset) pairs, written out at once.
     """
