@@ -112,16 +112,36 @@ def test_every_controller_in_the_container_layout_equals_offline(tmp_path, contr
     assert freshness['fresh'] == freshness['samples'] == 4999, freshness
 
 
-def _wait_for_samples(out, timeout=60.0):
-    """Wait until arm_sim has started the run (its log says so)."""
-    log = out / 'logs' / 'arm_sim.log'
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if log.exists() and 'starting at sample 0' in log.read_text():
-            time.sleep(1.0)
-            return True
-        time.sleep(0.1)
-    return False
+def _wait_for_samples(samples=200, timeout=120.0):
+    """Wait until the graph has published sample ``samples`` (its /clock, in its domain).
+
+    A condition, not a delay: on a slow machine five processes can take seconds to match
+    each other after the plant starts.
+    """
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rosgraph_msgs.msg import Clock
+
+    from absmc_common.cdr import ClockDecoder
+    from absmc_common.ros_messages import GRAPH_QOS
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(ENVIRONMENT['ROS_DOMAIN_ID']))
+    node = rclpy.create_node('test_graph_progress', context=context)
+    decoder, latest = ClockDecoder(), [-1]
+
+    def on_clock(raw):
+        latest[0] = max(latest[0], decoder.decode(raw))
+    try:
+        node.create_subscription(Clock, '/clock', on_clock, GRAPH_QOS, raw=True)
+        executor = EventsExecutor(context=context)
+        executor.add_node(node)
+        deadline = time.monotonic() + timeout
+        while latest[0] < samples * 1_000_000 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        return latest[0] >= samples * 1_000_000
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
 
 
 @pytest.mark.parametrize('layout', ['processes', 'container'])
@@ -132,7 +152,7 @@ def test_ctrl_c_stops_the_graph_and_keeps_the_bag(tmp_path, layout):
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                env=ENVIRONMENT)
     try:
-        assert _wait_for_samples(out), 'the run did not start'
+        assert _wait_for_samples(), 'the run did not reach sample 200'
         process.send_signal(signal.SIGINT)
         _, err = process.communicate(timeout=60)
     finally:
@@ -165,7 +185,7 @@ def test_a_crashing_node_stops_the_graph_with_the_reason(tmp_path):
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                env=ENVIRONMENT)
     try:
-        assert _wait_for_samples(out), 'the run did not start'
+        assert _wait_for_samples(), 'the run did not reach sample 200'
         observer = subprocess.run(
             ['pgrep', '-f', f'lib/ndo_observer/ndo_node .*{out / "params.yaml"}'],
             capture_output=True, text=True).stdout.split()
