@@ -14,11 +14,16 @@ import time
 
 import numpy as np
 import pytest
+import rclpy
+from rclpy.experimental import EventsExecutor
+from rosgraph_msgs.msg import Clock
 import yaml
 
 from absmc_analysis.bag_reader import read_trace
 from absmc_bringup import offline
 from absmc_bringup.scenario import Scenario
+from absmc_common.cdr import ClockDecoder
+from absmc_common.ros_messages import GRAPH_QOS
 from absmc_controller.controllers import CONTROLLER_TYPES
 from graph_helpers import subprocess_environment
 
@@ -118,12 +123,6 @@ def _wait_for_samples(samples=200, timeout=120.0):
     A condition, not a delay: on a slow machine five processes can take seconds to match
     each other after the plant starts.
     """
-    import rclpy
-    from rclpy.experimental import EventsExecutor
-    from rosgraph_msgs.msg import Clock
-
-    from absmc_common.cdr import ClockDecoder
-    from absmc_common.ros_messages import GRAPH_QOS
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(ENVIRONMENT['ROS_DOMAIN_ID']))
     node = rclpy.create_node('test_graph_progress', context=context)

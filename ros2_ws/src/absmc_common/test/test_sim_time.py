@@ -63,8 +63,7 @@ def test_one_clock_subscription_drives_every_node_on_sim_time(context):
             return following
         spin_until(executor, all_follow(12, 345_000_000), 'every node at t = 12.345 s')
         # A malformed message is ignored (logged), the clocks keep their time and follow on.
-        raw_publisher = clock_node.create_publisher(ClockMessage, '/clock', 10)
-        raw_publisher.publish(b'\x00\x01\x00\x00' + bytes(3))
+        publisher.publish(b'\x00\x01\x00\x00' + bytes(3))
         for _ in range(20):
             executor.spin_once(timeout_sec=0.01)
         assert all(node.get_clock().now().nanoseconds == 12_345_000_000
