@@ -18,7 +18,7 @@ SHELL ["/bin/bash", "-o", "pipefail", "-c"]
 # hadolint ignore=DL3008
 RUN apt-get update \
     && apt-get install -y --no-install-recommends \
-        build-essential python3-dev python3-numpy python3-pip python3-venv \
+        build-essential procps python3-dev python3-numpy python3-pip python3-venv \
     && rm -rf /var/lib/apt/lists/*
 
 ENV ABSMC_PYTHON=python3 \

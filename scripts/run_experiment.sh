@@ -8,13 +8,14 @@
 # process per node (layout processes, the default), or the four control-loop nodes and the
 # recorder in one graph_container process (layout container).
 # Ctrl-C, or any node exiting early, stops the whole graph (no orphans), closes the bag and
-# exits non-zero with the reason. Results: DIR/bag (rosbag2, MCAP), DIR/metrics.json,
-# DIR/params.yaml, DIR/logs/*.log.
+# exits non-zero with the reason. A node still running RUN_EXPERIMENT_STOP_TIMEOUT seconds
+# (default 10) after SIGINT has its stack printed to its log and is killed.
+# Results: DIR/bag (rosbag2, MCAP), DIR/metrics.json, DIR/params.yaml, DIR/logs/*.log.
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 usage() {
-  sed -n '2,11p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  sed -n '2,13p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
 }
 
 scenario=''
@@ -48,6 +49,11 @@ case "$layout" in
   *) echo "run_experiment: unknown layout '$layout'; expected processes or container" >&2
      exit 2 ;;
 esac
+stop_timeout=${RUN_EXPERIMENT_STOP_TIMEOUT:-10}  # s each node has to stop after SIGINT
+if ! [[ $stop_timeout =~ ^[0-9]+$ ]]; then
+  echo "run_experiment: RUN_EXPERIMENT_STOP_TIMEOUT='$stop_timeout'; expected whole seconds" >&2
+  exit 2
+fi
 
 if [ ! -f "$root/ros2_ws/install/setup.bash" ] || [ ! -x "$root/.venv/bin/python" ]; then
   bash "$root/scripts/setup.sh"
@@ -64,41 +70,41 @@ if [ -e "$out/bag" ]; then
   exit 2
 fi
 
-# arm_sim waits for the observer and the controller (and the recorder) before sample 0.
-subscribers=$((2 + record))
-prepare_args=(--scenario "$scenario" --out "$out" --wait-for-subscribers "$subscribers")
-[ -n "$controller" ] && prepare_args+=(--controller "$controller")
-[ -n "$mode" ] && prepare_args+=(--mode "$mode")
-if ! info=$(ros2 run absmc_bringup prepare "${prepare_args[@]}"); then
-  exit 2
-fi
-value() { printf '%s\n' "$info" | sed -n "s/^$1=//p"; }
-params=$(value params)
-duration=$(value duration)
-echo "run_experiment: $(value scenario) with $(value controller), $(value mode), ${duration} s"
-echo "run_experiment: results in $out"
-
 declare -A pids=()
 start() {  # name package executable [extra ROS arguments...]
   local name=$1 package=$2 executable=$3
   shift 3
-  ros2 run "$package" "$executable" --ros-args --params-file "$params" "$@" \
-    > "$out/logs/$name.log" 2>&1 &
+  # A script's background jobs start with SIGINT ignored, until `ros2 run` has set its
+  # handler: restored here, so that a Ctrl-C during start-up is not lost.
+  (trap - INT QUIT; exec ros2 run "$package" "$executable" --ros-args --params-file \
+    "$params" "$@") > "$out/logs/$name.log" 2>&1 &
   pids[$name]=$!
 }
 
+# Each pid is a `ros2 run`, which forwards SIGINT to the node (its child) and waits for it.
 stop_all() {
   local name
   for name in "${!pids[@]}"; do
     kill -INT "${pids[$name]}" 2> /dev/null || true
   done
-  local deadline=$((SECONDS + 10))
+  local deadline=$((SECONDS + stop_timeout))
   for name in "${!pids[@]}"; do
     while kill -0 "${pids[$name]}" 2> /dev/null && [ $SECONDS -lt $deadline ]; do
       sleep 0.1
     done
     if kill -0 "${pids[$name]}" 2> /dev/null; then
-      echo "run_experiment: $name did not stop on SIGINT; killing it" >&2
+      # SIGUSR1: the node prints its threads' stacks to its log (faulthandler). The node is
+      # killed first: `ros2 run` killed alone would leave it orphaned and running.
+      echo "run_experiment: $name did not stop within ${stop_timeout} s of SIGINT;" \
+        "killing it (its stack: $out/logs/$name.log)" >&2
+      pkill -USR1 -P "${pids[$name]}" 2> /dev/null || true
+      sleep 0.5
+      pkill -KILL -P "${pids[$name]}" 2> /dev/null || true
+      local waited=0
+      while kill -0 "${pids[$name]}" 2> /dev/null && [ $waited -lt 20 ]; do
+        sleep 0.1
+        waited=$((waited + 1))
+      done
       kill -KILL "${pids[$name]}" 2> /dev/null || true
     fi
     wait "${pids[$name]}" 2> /dev/null || true
@@ -115,6 +121,20 @@ fail() {
 
 trap 'echo "run_experiment: interrupted" >&2; stop_all; exit 130' INT TERM
 
+# arm_sim waits for the observer and the controller (and the recorder) before sample 0.
+subscribers=$((2 + record))
+prepare_args=(--scenario "$scenario" --out "$out" --wait-for-subscribers "$subscribers")
+[ -n "$controller" ] && prepare_args+=(--controller "$controller")
+[ -n "$mode" ] && prepare_args+=(--mode "$mode")
+if ! info=$(ros2 run absmc_bringup prepare "${prepare_args[@]}"); then
+  exit 2
+fi
+value() { printf '%s\n' "$info" | sed -n "s/^$1=//p"; }
+params=$(value params)
+duration=$(value duration)
+echo "run_experiment: $(value scenario) with $(value controller), $(value mode), ${duration} s"
+echo "run_experiment: results in $out"
+
 if [ "$layout" = container ]; then
   # arm_sim is the container's last node: the container exits when the run is complete,
   # and closes the bag of the recorder in it.
@@ -129,8 +149,8 @@ if [ "$layout" = container ]; then
       "$out/bag" /motor_voltage_controller/diagnostics > "$out/recorder.yaml"
     container_args=(--params-file "$out/recorder.yaml")
   fi
-  ros2 run absmc_bringup graph_container --nodes "$nodes" --ros-args --params-file "$params" \
-    "${container_args[@]}" > "$out/logs/arm_sim.log" 2>&1 &
+  (trap - INT QUIT; exec ros2 run absmc_bringup graph_container --nodes "$nodes" \
+    --ros-args --params-file "$params" "${container_args[@]}") > "$out/logs/arm_sim.log" 2>&1 &
   pids[arm_sim]=$!
   record_in_container=$record
   record=0

@@ -44,10 +44,16 @@ def _run(out, *arguments, timeout=600):
 
 
 def _graph_processes(out):
-    """PIDs of processes still running with this run's parameter file."""
-    result = subprocess.run(['pgrep', '-f', str(out / 'params.yaml')], capture_output=True,
+    """Processes still running with this run's parameter file: 'PID command line' each."""
+    result = subprocess.run(['pgrep', '-af', str(out / 'params.yaml')], capture_output=True,
                             text=True)
-    return [int(pid) for pid in result.stdout.split()]
+    return result.stdout.splitlines()
+
+
+def _logs(out):
+    """The nodes' logs, for a failure message."""
+    return '\n'.join(f'--- {path.name}\n{path.read_text()[-3000:]}'
+                     for path in sorted((out / 'logs').glob('*.log')))
 
 
 def _short_scenario(tmp_path, duration):
@@ -157,11 +163,36 @@ def test_ctrl_c_stops_the_graph_and_keeps_the_bag(tmp_path, layout):
     finally:
         if process.poll() is None:
             process.kill()
-    assert process.returncode == 130
+    assert process.returncode == 130, err
     assert 'interrupted' in err
-    assert _graph_processes(out) == []
+    assert _graph_processes(out) == [], err + _logs(out)
+    assert 'did not stop' not in err, err + _logs(out)
     trace = read_trace(out / 'bag')
     assert 100 < trace.time.size < 20000
+
+
+@pytest.mark.parametrize('layout', ['processes', 'container'])
+def test_ctrl_c_during_start_up_stops_every_node(tmp_path, layout):
+    out = tmp_path / 'starting'
+    process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--layout', layout, '--out',
+                                str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env=ENVIRONMENT)
+    try:
+        # arm_sim's log is opened as it is started, the last of the nodes: the processes
+        # are starting and none has set its signal handlers yet
+        deadline = time.monotonic() + 120
+        while not (out / 'logs' / 'arm_sim.log').exists():
+            assert process.poll() is None and time.monotonic() < deadline, 'no start-up'
+            time.sleep(0.005)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, err
+    assert 'did not stop' not in err, err + _logs(out)
+    assert _graph_processes(out) == [], err + _logs(out)
 
 
 def test_realtime_container_run_accounts_for_every_command(tmp_path):
@@ -195,9 +226,36 @@ def test_a_crashing_node_stops_the_graph_with_the_reason(tmp_path):
     finally:
         if process.poll() is None:
             process.kill()
-    assert process.returncode == 1
+    assert process.returncode == 1, err
     assert 'ndo_observer exited early' in err
-    assert _graph_processes(out) == []
+    assert _graph_processes(out) == [], err + _logs(out)
+    assert read_trace(out / 'bag').time.size > 100
+
+
+def test_a_node_that_ignores_ctrl_c_is_killed_with_ros2_run_above_it(tmp_path):
+    out = tmp_path / 'frozen'
+    process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--out', str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env={**ENVIRONMENT, 'RUN_EXPERIMENT_STOP_TIMEOUT': '2'})
+    try:
+        assert _wait_for_samples(), 'the run did not reach sample 200'
+        observer = subprocess.run(
+            ['pgrep', '-f', f'lib/ndo_observer/ndo_node .*{out / "params.yaml"}'],
+            capture_output=True, text=True).stdout.split()
+        assert len(observer) == 1, observer
+        # A stopped process handles no signal until SIGCONT (or SIGKILL).
+        os.kill(int(observer[0]), signal.SIGSTOP)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, err
+    assert 'ndo_observer did not stop within 2 s of SIGINT; killing it' in err, err
+    # ros2 run and the node under it: none is left behind
+    assert _graph_processes(out) == [], err + _logs(out)
+    # the others stopped on SIGINT: the recorder closed a readable bag
+    assert 'did not stop' not in err.replace('ndo_observer did not stop', ''), err
     assert read_trace(out / 'bag').time.size > 100
 
 

@@ -36,6 +36,7 @@ def prefix(tmp_path):
     _script(lib / 'trap_term', 'trap \'echo term > "$1"; exit 0\' TERM\n'
                                'echo ready > "$2"\n'
                                'while :; do sleep 0.05; done\n')
+    _script(lib / 'sleeper', 'exec sleep 30\n')
     (lib / 'not_executable').write_text('#!/bin/sh\n')
     return root
 
@@ -119,13 +120,37 @@ def test_sigterm_is_forwarded(prefix, tmp_path):
     assert '[ros2run]: Received signal:  Terminated' in out
 
 
+# The fallback with Popen patched to deliver SIGTERM to the fallback itself just before the
+# child starts: the narrowest window, which a real signal can hit only by chance.
+SIGNAL_BEFORE_CHILD = """
+import importlib.machinery, os, signal, subprocess, sys
+fallback = importlib.machinery.SourceFileLoader('fallback', sys.argv[1]).load_module()
+real_popen = subprocess.Popen
+def popen(*args, **kwargs):
+    os.kill(os.getpid(), signal.SIGTERM)
+    return real_popen(*args, **kwargs)
+fallback.subprocess.Popen = popen
+sys.exit(fallback.main(['run', sys.argv[2], 'sleeper']))
+"""
+
+
+def test_a_signal_before_the_child_starts_reaches_the_child(prefix):
+    result = subprocess.run([sys.executable, '-c', SIGNAL_BEFORE_CHILD, str(FALLBACK), PKG],
+                            env=_env(prefix), capture_output=True, text=True,
+                            timeout=TIMEOUT)
+    # the child (sleep 30) was terminated at once instead of outliving the request
+    assert result.returncode == 256 - signal.SIGTERM, result
+    assert '[ros2run]: Received signal:  Terminated' in result.stdout
+
+
 def test_pkg_verbs(prefix):
     listed = ros2(prefix, 'pkg', 'list')
     assert listed.returncode == 0 and listed.stdout.split() == [PKG]
     exes = ros2(prefix, 'pkg', 'executables', PKG)
     assert exes.returncode == 0
     assert exes.stdout.splitlines() == [
-        '{} {}'.format(PKG, e) for e in ('echo_args', 'echo_env', 'self_kill', 'trap_term')]
+        '{} {}'.format(PKG, e) for e in ('echo_args', 'echo_env', 'self_kill', 'sleeper',
+                                        'trap_term')]
     found = ros2(prefix, 'pkg', 'prefix', PKG)
     assert found.returncode == 0 and found.stdout.strip() == str(prefix)
     missing = ros2(prefix, 'pkg', 'executables', 'no_such_pkg')

@@ -57,7 +57,7 @@ from absmc_bringup.bag_writer import TIMESTAMP_MODES
 from absmc_common import graph
 from absmc_common.errors import AbsmcError
 from absmc_common.parameters import Param, ParameterError
-from absmc_common.ros_node import make_executor
+from absmc_common.ros_node import enable_stack_dumps, make_executor
 from absmc_common.ros_parameters import declare_parameters
 
 DEFAULT_TOPICS = [
@@ -431,6 +431,7 @@ def spin_until_stopped(node, executor, stop):
 
 def main(args=None):
     """Run the recorder until SIGINT/SIGTERM; return the exit code."""
+    enable_stack_dumps()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopRequest().install()
     node = None

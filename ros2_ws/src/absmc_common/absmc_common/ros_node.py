@@ -1,6 +1,8 @@
 """How every node's main() runs: parameters, executor, and the Jazzy shutdown idiom."""
 
+import faulthandler
 import gc
+import signal
 import sys
 
 import rclpy
@@ -12,6 +14,15 @@ from absmc_common.sim_time import share_sim_time
 
 
 DRAIN_TIME = 0.2  # s spun after the last node finishes, for messages still queued
+
+
+def enable_stack_dumps():
+    """SIGUSR1 prints every thread's Python stack to stderr, even while one blocks in C.
+
+    scripts/run_experiment.sh sends it to a node that has not stopped in time after SIGINT,
+    just before killing it, so that the node's log says where it hung.
+    """
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
 
 
 def make_executor():
@@ -44,6 +55,7 @@ def run_nodes(factories, args=None, label=None):
         The process exit code.
     """
     label = label or factories[0].__name__
+    enable_stack_dumps()
     rclpy.init(args=args)
     nodes = []
     code = 0
