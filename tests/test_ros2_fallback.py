@@ -148,9 +148,8 @@ def test_pkg_verbs(prefix):
     assert listed.returncode == 0 and listed.stdout.split() == [PKG]
     exes = ros2(prefix, 'pkg', 'executables', PKG)
     assert exes.returncode == 0
-    assert exes.stdout.splitlines() == [
-        '{} {}'.format(PKG, e) for e in ('echo_args', 'echo_env', 'self_kill', 'sleeper',
-                                        'trap_term')]
+    names = ('echo_args', 'echo_env', 'self_kill', 'sleeper', 'trap_term')
+    assert exes.stdout.splitlines() == ['{} {}'.format(PKG, e) for e in names]
     found = ros2(prefix, 'pkg', 'prefix', PKG)
     assert found.returncode == 0 and found.stdout.strip() == str(prefix)
     missing = ros2(prefix, 'pkg', 'executables', 'no_such_pkg')
