@@ -11,6 +11,7 @@ import signal
 import struct
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -306,10 +307,25 @@ def test_main_plays_a_bag_to_its_end(bag):
 def test_sigint_stops_a_looping_player(bag):
     path, _ = bag
     process = _player_process(path, '--loop', '--rate', '0.5')
-    time.sleep(2.0)
-    assert process.poll() is None
-    process.send_signal(signal.SIGINT)
-    out, err = process.communicate(timeout=10)
+    lines = []
+    reader = threading.Thread(target=lambda: lines.extend(process.stderr), daemon=True)
+    reader.start()
+    try:
+        # once it plays (a condition: starting Python and rclpy can take seconds here)
+        deadline = time.monotonic() + 60
+        while not any('playing' in line for line in lines):
+            assert process.poll() is None, ''.join(lines)
+            assert time.monotonic() < deadline, 'the player did not start playing'
+            time.sleep(0.05)
+        time.sleep(0.5)
+        assert process.poll() is None
+        process.send_signal(signal.SIGINT)
+        process.wait(timeout=10)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    reader.join(timeout=10)
+    err = ''.join(lines)
     assert process.returncode == 0, err
     assert 'Traceback' not in err
 
