@@ -183,6 +183,12 @@ unset 'pids[arm_sim]'
 if [ "$code" != 0 ]; then
   fail "arm_sim exited with code $code (see $out/logs/arm_sim.log)"
 fi
+# A node stopped by SIGINT or SIGTERM exits 0 (as ROS nodes do): only its last log line
+# tells a finished run from one that a signal from outside this script cut short.
+if ! grep -q '\]: run complete: ' "$out/logs/arm_sim.log"; then
+  fail "arm_sim stopped before the end of the run (a signal from outside this script?);" \
+    "see $out/logs/arm_sim.log"
+fi
 
 if [ "$record" = 1 ]; then
   # Everything is published; let the recorder write what is still queued, then close it.

@@ -232,6 +232,30 @@ def test_a_crashing_node_stops_the_graph_with_the_reason(tmp_path):
     assert read_trace(out / 'bag').time.size > 100
 
 
+def test_a_plant_stopped_from_outside_is_not_taken_for_a_finished_run(tmp_path):
+    out = tmp_path / 'terminated'
+    process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--out', str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env=ENVIRONMENT)
+    try:
+        assert _wait_for_samples(), 'the run did not reach sample 200'
+        plant = subprocess.run(
+            ['pgrep', '-f', f'lib/arm_sim/arm_sim_node .*{out / "params.yaml"}'],
+            capture_output=True, text=True).stdout.split()
+        assert len(plant) == 1, plant
+        # a clean stop (exit code 0), as a system shutdown would send it
+        os.kill(int(plant[0]), signal.SIGTERM)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 1, err
+    assert 'arm_sim stopped before the end of the run' in err, err
+    assert not (out / 'metrics.json').exists()
+    assert _graph_processes(out) == [], err + _logs(out)
+    assert 100 < read_trace(out / 'bag').time.size < 20000
+
+
 def test_a_node_that_ignores_ctrl_c_is_killed_with_ros2_run_above_it(tmp_path):
     out = tmp_path / 'frozen'
     process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--out', str(out)],
