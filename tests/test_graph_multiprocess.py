@@ -149,21 +149,42 @@ def _wait_for_samples(samples=200, timeout=120.0):
         rclpy.try_shutdown(context=context)
 
 
-@pytest.mark.parametrize('layout', ['processes', 'container'])
-def test_ctrl_c_stops_the_graph_and_keeps_the_bag(tmp_path, layout):
-    out = tmp_path / 'interrupted'
+def _disturbed_run(out, disturb, layout='processes', wait=None, **environment):
+    """Start paper_sim, wait until ``wait()`` (default: sample 200), call ``disturb(process)``.
+
+    Returns the script's exit code and stderr.
+    """
     process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--layout', layout, '--out',
                                 str(out)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env=ENVIRONMENT)
+                               env={**ENVIRONMENT, **environment})
     try:
-        assert _wait_for_samples(), 'the run did not reach sample 200'
-        process.send_signal(signal.SIGINT)
+        assert (wait or _wait_for_samples)(), 'the run did not reach sample 200'
+        disturb(process)
         _, err = process.communicate(timeout=60)
     finally:
         if process.poll() is None:
             process.kill()
-    assert process.returncode == 130, err
+    return process.returncode, err
+
+
+def _node_process(out, executable):
+    """The PID of one node of the run in ``out``, e.g. 'lib/ndo_observer/ndo_node'."""
+    found = subprocess.run(['pgrep', '-f', f'{executable} .*{out / "params.yaml"}'],
+                           capture_output=True, text=True).stdout.split()
+    assert len(found) == 1, (executable, found)
+    return int(found[0])
+
+
+def _interrupt(process):
+    process.send_signal(signal.SIGINT)
+
+
+@pytest.mark.parametrize('layout', ['processes', 'container'])
+def test_ctrl_c_stops_the_graph_and_keeps_the_bag(tmp_path, layout):
+    out = tmp_path / 'interrupted'
+    code, err = _disturbed_run(out, _interrupt, layout)
+    assert code == 130, err
     assert 'interrupted' in err
     assert _graph_processes(out) == [], err + _logs(out)
     assert 'did not stop' not in err, err + _logs(out)
@@ -174,23 +195,17 @@ def test_ctrl_c_stops_the_graph_and_keeps_the_bag(tmp_path, layout):
 @pytest.mark.parametrize('layout', ['processes', 'container'])
 def test_ctrl_c_during_start_up_stops_every_node(tmp_path, layout):
     out = tmp_path / 'starting'
-    process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--layout', layout, '--out',
-                                str(out)],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env=ENVIRONMENT)
-    try:
+
+    def starting(deadline=time.monotonic() + 120):
         # arm_sim's log is opened as it is started, the last of the nodes: the processes
         # are starting and none has set its signal handlers yet
-        deadline = time.monotonic() + 120
         while not (out / 'logs' / 'arm_sim.log').exists():
-            assert process.poll() is None and time.monotonic() < deadline, 'no start-up'
+            if time.monotonic() > deadline:
+                return False
             time.sleep(0.005)
-        process.send_signal(signal.SIGINT)
-        _, err = process.communicate(timeout=60)
-    finally:
-        if process.poll() is None:
-            process.kill()
-    assert process.returncode == 130, err
+        return True
+    code, err = _disturbed_run(out, _interrupt, layout, wait=starting)
+    assert code == 130, err
     assert 'did not stop' not in err, err + _logs(out)
     assert _graph_processes(out) == [], err + _logs(out)
 
@@ -211,22 +226,9 @@ def test_realtime_container_run_accounts_for_every_command(tmp_path):
 
 def test_a_crashing_node_stops_the_graph_with_the_reason(tmp_path):
     out = tmp_path / 'crashed'
-    process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--out', str(out)],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env=ENVIRONMENT)
-    try:
-        assert _wait_for_samples(), 'the run did not reach sample 200'
-        observer = subprocess.run(
-            ['pgrep', '-f', f'lib/ndo_observer/ndo_node .*{out / "params.yaml"}'],
-            capture_output=True, text=True).stdout.split()
-        assert observer, 'no observer process found'
-        for pid in observer:
-            os.kill(int(pid), signal.SIGKILL)
-        _, err = process.communicate(timeout=60)
-    finally:
-        if process.poll() is None:
-            process.kill()
-    assert process.returncode == 1, err
+    code, err = _disturbed_run(out, lambda process: os.kill(
+        _node_process(out, 'lib/ndo_observer/ndo_node'), signal.SIGKILL))
+    assert code == 1, err
     assert 'ndo_observer exited early' in err
     assert _graph_processes(out) == [], err + _logs(out)
     assert read_trace(out / 'bag').time.size > 100
@@ -234,22 +236,10 @@ def test_a_crashing_node_stops_the_graph_with_the_reason(tmp_path):
 
 def test_a_plant_stopped_from_outside_is_not_taken_for_a_finished_run(tmp_path):
     out = tmp_path / 'terminated'
-    process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--out', str(out)],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env=ENVIRONMENT)
-    try:
-        assert _wait_for_samples(), 'the run did not reach sample 200'
-        plant = subprocess.run(
-            ['pgrep', '-f', f'lib/arm_sim/arm_sim_node .*{out / "params.yaml"}'],
-            capture_output=True, text=True).stdout.split()
-        assert len(plant) == 1, plant
-        # a clean stop (exit code 0), as a system shutdown would send it
-        os.kill(int(plant[0]), signal.SIGTERM)
-        _, err = process.communicate(timeout=60)
-    finally:
-        if process.poll() is None:
-            process.kill()
-    assert process.returncode == 1, err
+    # a clean stop (exit code 0), as a system shutdown would send it
+    code, err = _disturbed_run(out, lambda process: os.kill(
+        _node_process(out, 'lib/arm_sim/arm_sim_node'), signal.SIGTERM))
+    assert code == 1, err
     assert 'arm_sim stopped before the end of the run' in err, err
     assert not (out / 'metrics.json').exists()
     assert _graph_processes(out) == [], err + _logs(out)
@@ -258,23 +248,14 @@ def test_a_plant_stopped_from_outside_is_not_taken_for_a_finished_run(tmp_path):
 
 def test_a_node_that_ignores_ctrl_c_is_killed_with_ros2_run_above_it(tmp_path):
     out = tmp_path / 'frozen'
-    process = subprocess.Popen(['bash', str(RUN), 'paper_sim', '--out', str(out)],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env={**ENVIRONMENT, 'RUN_EXPERIMENT_STOP_TIMEOUT': '2'})
-    try:
-        assert _wait_for_samples(), 'the run did not reach sample 200'
-        observer = subprocess.run(
-            ['pgrep', '-f', f'lib/ndo_observer/ndo_node .*{out / "params.yaml"}'],
-            capture_output=True, text=True).stdout.split()
-        assert len(observer) == 1, observer
-        # A stopped process handles no signal until SIGCONT (or SIGKILL).
-        os.kill(int(observer[0]), signal.SIGSTOP)
+
+    def freeze_observer_then_interrupt(process):
+        # a stopped process handles no signal until SIGCONT (or SIGKILL)
+        os.kill(_node_process(out, 'lib/ndo_observer/ndo_node'), signal.SIGSTOP)
         process.send_signal(signal.SIGINT)
-        _, err = process.communicate(timeout=60)
-    finally:
-        if process.poll() is None:
-            process.kill()
-    assert process.returncode == 130, err
+    code, err = _disturbed_run(out, freeze_observer_then_interrupt,
+                               RUN_EXPERIMENT_STOP_TIMEOUT='2')
+    assert code == 130, err
     assert 'ndo_observer did not stop within 2 s of SIGINT; killing it' in err, err
     # ros2 run and the node under it: none is left behind
     assert _graph_processes(out) == [], err + _logs(out)

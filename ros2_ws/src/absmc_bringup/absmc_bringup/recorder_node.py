@@ -40,7 +40,6 @@ failed, 2 for a configuration error).
 """
 
 import importlib
-import signal
 import sys
 import time
 
@@ -57,7 +56,7 @@ from absmc_bringup.bag_writer import TIMESTAMP_MODES
 from absmc_common import graph
 from absmc_common.errors import AbsmcError
 from absmc_common.parameters import Param, ParameterError
-from absmc_common.ros_node import enable_stack_dumps, make_executor
+from absmc_common.ros_node import enable_stack_dumps, make_executor, StopRequest
 from absmc_common.ros_parameters import declare_parameters
 
 DEFAULT_TOPICS = [
@@ -378,33 +377,6 @@ def _message_class(msgtype):
         raise BagWriteError(f'message type {msgtype} is not importable in Python') from None
 
 
-class StopRequest:
-    """SIGINT and SIGTERM handling: the first signal asks to stop after the drain, the
-    second to stop at once. Installed instead of rclpy's handlers, which shut the context
-    down immediately (and the queued messages would be lost)."""
-
-    def __init__(self):
-        self.signal = None
-        self.immediate = False
-        self.time = None
-
-    def install(self, signals=(signal.SIGINT, signal.SIGTERM)):
-        for signum in signals:
-            signal.signal(signum, self._handle)
-        return self
-
-    def _handle(self, signum, frame):
-        if self.signal is not None:
-            self.immediate = True
-        self.signal = signum
-        self.time = time.monotonic()
-
-    @property
-    def requested(self):
-        """Whether a signal arrived."""
-        return self.signal is not None
-
-
 def spin_until_stopped(node, executor, stop):
     """Spin until a signal, a write failure or an external shutdown; then drain.
 
@@ -412,7 +384,7 @@ def spin_until_stopped(node, executor, stop):
     ----------
     node : RecorderNode
     executor : rclpy executor holding node
-    stop : StopRequest
+    stop : absmc_common.ros_node.StopRequest
     """
     never = Future()
     while rclpy.ok() and not stop.requested and node.failed is None:

@@ -4,9 +4,12 @@ import faulthandler
 import gc
 import signal
 import sys
+import time
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from absmc_common.errors import AbsmcError
@@ -14,6 +17,7 @@ from absmc_common.sim_time import share_sim_time
 
 
 DRAIN_TIME = 0.2  # s spun after the last node finishes, for messages still queued
+SPIN_SLICE = 0.2  # s per executor call: how soon a stop request is noticed
 
 
 def enable_stack_dumps():
@@ -23,6 +27,38 @@ def enable_stack_dumps():
     just before killing it, so that the node's log says where it hung.
     """
     faulthandler.register(signal.SIGUSR1, all_threads=True)
+
+
+class StopRequest:
+    """SIGINT and SIGTERM as a request to stop, acted on between callbacks.
+
+    Installed instead of rclpy's handlers (``rclpy.init(signal_handler_options=NO)``), which
+    shut the context down at once, from the signal: a callback running at that moment fails
+    on its next publish ("publisher's context is invalid") and the node exits with a
+    traceback. The first signal asks to stop; a second one sets ``immediate``.
+    """
+
+    def __init__(self):
+        self.signal = None
+        self.immediate = False
+        self.time = None
+
+    def install(self, signals=(signal.SIGINT, signal.SIGTERM)):
+        """Handle ``signals`` (numbers) from now on; returns self."""
+        for signum in signals:
+            signal.signal(signum, self._handle)
+        return self
+
+    def _handle(self, signum, frame):
+        if self.signal is not None:
+            self.immediate = True
+        self.signal = signum
+        self.time = time.monotonic()
+
+    @property
+    def requested(self):
+        """Whether a signal arrived."""
+        return self.signal is not None
 
 
 def make_executor():
@@ -35,10 +71,10 @@ def run_nodes(factories, args=None, label=None):
     """Create the nodes in order and spin them together until shutdown.
 
     The nodes on sim time share one raw /clock subscription
-    (:func:`absmc_common.sim_time.share_sim_time`). The run ends on SIGINT, SIGTERM or
-    external shutdown (exit code 0), or when the last node has a ``finished`` future and it
-    completes (its result is the exit code). A configuration error (AbsmcError) at start-up
-    is printed on one line: exit code 2.
+    (:func:`absmc_common.sim_time.share_sim_time`). The run ends on SIGINT, SIGTERM (between
+    two callbacks, see :class:`StopRequest`) or external shutdown (exit code 0), or when the
+    last node has a ``finished`` future and it completes (its result is the exit code). A
+    configuration error (AbsmcError) at start-up is printed on one line: exit code 2.
 
     Parameters
     ----------
@@ -56,7 +92,8 @@ def run_nodes(factories, args=None, label=None):
     """
     label = label or factories[0].__name__
     enable_stack_dumps()
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopRequest().install()
     nodes = []
     code = 0
     try:
@@ -66,14 +103,23 @@ def run_nodes(factories, args=None, label=None):
         executor = make_executor()
         for node in nodes:
             executor.add_node(node)
+        finished = getattr(nodes[-1], 'finished', None) or Future()
+        # A signal only sets a flag. The spin returns when `wake` completes, on a timeout,
+        # or not at all while callbacks are always due (a loop slower than its timer): a
+        # steady-clock timer among them completes `wake` once a stop is requested.
+        wake = Future()
+        finished.add_done_callback(lambda _: wake.done() or wake.set_result(None))
+
+        def check_stop():
+            if stop.requested and not wake.done():
+                wake.set_result(None)
+        nodes[0].create_timer(SPIN_SLICE, check_stop,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         # Everything built so far lives for the whole run: keep it out of the collector's
         # scans, which would otherwise stall the 1 kHz loop now and then.
         gc.freeze()
-        finished = getattr(nodes[-1], 'finished', None) or Future()
-        # Short spins: the EventsExecutor does not wake up on shutdown by itself, so a
-        # SIGINT or SIGTERM (which shut the context down) is noticed within 0.2 s.
-        while rclpy.ok() and not finished.done():
-            executor.spin_until_future_complete(finished, timeout_sec=0.2)
+        while rclpy.ok() and not stop.requested and not finished.done():
+            executor.spin_until_future_complete(wake, timeout_sec=SPIN_SLICE)
         if finished.done():
             code = finished.result() or 0
             # What the last sample sent is still queued for the other nodes here (a
