@@ -42,12 +42,19 @@ class StopRequest:
         self.signal = None
         self.immediate = False
         self.time = None
+        self._previous = {}
 
     def install(self, signals=(signal.SIGINT, signal.SIGTERM)):
         """Handle ``signals`` (numbers) from now on; returns self."""
         for signum in signals:
-            signal.signal(signum, self._handle)
+            self._previous[signum] = signal.signal(signum, self._handle)
         return self
+
+    def restore(self):
+        """Give the signals back to the handlers they had before :meth:`install`."""
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+        self._previous = {}
 
     def _handle(self, signum, frame):
         if self.signal is not None:
@@ -120,6 +127,8 @@ def run_nodes(factories, args=None, label=None):
         gc.freeze()
         while rclpy.ok() and not stop.requested and not finished.done():
             executor.spin_until_future_complete(wake, timeout_sec=SPIN_SLICE)
+        # From here a second Ctrl-C interrupts the teardown, as it does in any program.
+        stop.restore()
         if finished.done():
             code = finished.result() or 0
             # What the last sample sent is still queued for the other nodes here (a

@@ -8,14 +8,16 @@ import time
 
 import pytest
 
+from absmc_common.ros_node import StopRequest
+
 # The stack of a process that sits in a C call (time.sleep here, an executor's wait in a
 # node): what scripts/run_experiment.sh leaves in the log of a node it has to kill.
 HANGING = """
 import sys, time
 from absmc_common.ros_node import enable_stack_dumps
 enable_stack_dumps()
-print('ready', flush=True)
 def wait_in_c():
+    print('ready', flush=True)
     time.sleep(60)
 wait_in_c()
 """
@@ -77,3 +79,17 @@ def test_a_signal_stops_the_nodes_between_callbacks(signum):
                 process.kill()
         assert process.returncode == 0, err
         assert 'Traceback' not in err and 'Exception' not in err, err
+
+
+def test_stop_request_records_signals_and_gives_them_back():
+    before = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
+    stop = StopRequest().install()
+    try:
+        assert not stop.requested
+        signal.raise_signal(signal.SIGTERM)
+        assert stop.requested and stop.signal == signal.SIGTERM and not stop.immediate
+        signal.raise_signal(signal.SIGINT)
+        assert stop.immediate and stop.signal == signal.SIGINT
+    finally:
+        stop.restore()
+    assert (signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)) == before
