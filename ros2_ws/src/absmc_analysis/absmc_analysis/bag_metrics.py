@@ -6,7 +6,7 @@
 so the two can be compared key by key.
 """
 
-from absmc_analysis.bag_reader import read_bag, read_trace, sample_period_of
+from absmc_analysis.bag_reader import read_bag, read_trace, sample_period_of, with_warnings
 from absmc_analysis.bag_reader import TRACE_OPTIONAL_TOPICS, TRACE_REQUIRED_TOPICS
 from absmc_analysis.errors import AnalysisError
 from absmc_analysis.freshness import command_freshness
@@ -65,7 +65,8 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         max_abs_u, rms_u, ndo_rms_error_d2, ndo_rms_error_d3, ndo_rel_rms_d2,
         ndo_rel_rms_d3}}), plus ``samples`` (aligned samples read), ``command_freshness``
         (:func:`absmc_analysis.freshness.command_freshness`, or None when the bag cannot
-        tell) and ``bag_warnings``.
+        tell), ``bag_warnings`` and ``commands_left_out`` (recorded commands the plant
+        rejected: wrong length, non-finite or undecodable).
 
     Raises
     ------
@@ -83,7 +84,10 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
     options = {key: experiment[key] for key in (
         'disturbance_windows', 'recovery_tolerance', 'waypoint_holds') if key in experiment} \
         if experiment else {}
-    metrics = compute_metrics(trace, evaluation_start, **options)
+    try:
+        metrics = compute_metrics(trace, evaluation_start, **options)
+    except AnalysisError as error:
+        raise with_warnings(error, data.warnings) from None   # a cut bag explains an error
     document = {
         'scenario': scenario_name,
         'controller': controller,
@@ -94,6 +98,8 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         'per_joint': metrics['per_joint'],
         'samples': int(trace.time.size),
         'bag_warnings': list(data.warnings),
+        # Recorded commands the plant rejected (wrong length, non-finite): not evaluated.
+        'commands_left_out': int(getattr(data, 'rejected_commands', 0)),
     }
     # Dual-arm runs whose bag has the end-effector topics: per-arm metrics, as offline.
     if 'per_arm' in metrics:
@@ -121,7 +127,19 @@ def _scenario_defaults(name_or_path):
 
 
 def main(argv=None):
-    """``bag_metrics BAG [--scenario S] [--controller C] [--evaluation-start T] [--out F]``."""
+    """``bag_metrics BAG [--scenario S] [--controller C] [--evaluation-start T] [--out F]``.
+
+    Exit code 0, 2 for an error (one line), 130 after Ctrl-C (one line, no traceback).
+    """
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        import sys
+        print('bag_metrics: interrupted', file=sys.stderr)
+        return 130
+
+
+def _main(argv):
     import argparse
     import json
     from pathlib import Path

@@ -30,6 +30,7 @@ error (a lost message or a realtime run, where nodes may skip samples): never a 
 misalignment. Log times are not used for alignment.
 """
 
+import dataclasses
 from dataclasses import dataclass, field
 import json
 from pathlib import Path
@@ -312,6 +313,57 @@ class _MultiArraySeries(_Series):
         series.dims = list(self.dims)
 
 
+class _CommandSeries(_MultiArraySeries):
+    """A Float64MultiArray topic that other publishers may write to (the commands).
+
+    A message the plant would reject for its length or for not being CDR is no error of
+    the bag: the messages are grouped by length (``TopicSeries.ragged``), the most frequent
+    length gives ``fields['data']``, and undecodable messages are counted
+    (``TopicSeries.undecodable``). :func:`read_trace` keeps what the plant accepts.
+    """
+
+    def __init__(self, topic, msgtype, capacity):
+        super().__init__(topic, msgtype, capacity)
+        self._groups = {}           # length -> (dims, rows, log times)
+        self._undecodable = 0
+
+    def add(self, log_time, raw):
+        try:
+            dims, values = self._decoder.decode(raw)
+        except AbsmcError:
+            self._undecodable += 1
+            self.log_time.append(log_time)
+            return
+        group = self._groups.get(values.size)
+        if group is None:
+            message = _typestore().deserialize_cdr(bytes(raw), self.msgtype)
+            decoded = tuple((d.label, int(d.size)) for d in message.layout.dim)
+            if decoded != dims or not np.array_equal(np.asarray(message.data), values,
+                                                     equal_nan=True):
+                raise self.error('the fast decoder disagrees with rosbags')
+            group = (dims, _Growing((values.size,), np.float64, self.capacity), _Scalars())
+            self._groups[values.size] = group
+        group[1].append(values)
+        group[2].append(log_time)
+        self.log_time.append(log_time)
+
+    def finish(self, series):
+        series.undecodable = self._undecodable
+        series.ragged = {length: (rows.array(), times.array(), list(dims))
+                         for length, (dims, rows, times) in self._groups.items()}
+        if not self._groups:
+            series.fields['data'] = np.empty((0, 0))
+            return
+        length = max(self._groups, key=lambda size: len(self._groups[size][2].values))
+        data, log_times, dims = series.ragged[length]
+        shape = tuple(size for _, size in dims)
+        if shape and int(np.prod(shape)) == length:
+            data = data.reshape((data.shape[0],) + shape)
+        series.fields['data'] = data
+        series.dims = dims
+        series.log_time_ns = log_times
+
+
 class _JointStateSeries(_Series):
 
     def __init__(self, topic, msgtype, capacity):
@@ -403,6 +455,9 @@ _DECODERS = {
     'sensor_msgs/msg/JointState': _JointStateSeries,
     'rosgraph_msgs/msg/Clock': _ClockSeries,
 }
+# Topics that publishers outside the graph may write to: a message of another length than
+# the rest (or undecodable) is set aside for read_trace, not an error (issue 13, defect 1).
+RAGGED_TOPICS = (TOPIC_COMMANDS,)
 
 
 def _register_schema(schema, topic):
@@ -447,6 +502,12 @@ class TopicSeries:
         JointState names.
     messages : list or None
         Decoded messages of types without an array decoder.
+    ragged : dict or None
+        For :data:`RAGGED_TOPICS`: message length -> (data (K_l, length), log times (K_l,)
+        ns, layout dims) of the messages of that length; ``fields['data']`` and
+        ``log_time_ns`` are those of the most frequent length.
+    undecodable : int
+        For :data:`RAGGED_TOPICS`: messages that are not a Float64MultiArray (left out).
     """
 
     topic: str
@@ -456,6 +517,8 @@ class TopicSeries:
     dims: list = field(default_factory=list)
     names: list = field(default_factory=list)
     messages: list = None
+    ragged: dict = None
+    undecodable: int = 0
 
     def __len__(self):
         return int(self.log_time_ns.size)
@@ -511,6 +574,8 @@ def _read_file(mcap_path, wanted, accumulators, topics, counts):
                                         f'{channel.message_encoding!r} is not cdr')
                 _register_schema(schema, channel.topic)
                 decoder = _DECODERS.get(msgtype, _GenericSeries)
+                if channel.topic in RAGGED_TOPICS and decoder is _MultiArraySeries:
+                    decoder = _CommandSeries
                 series = decoder(channel.topic, msgtype, counts.get(channel.topic, 1024))
                 accumulators[channel.topic] = series
                 topics[channel.topic] = msgtype
@@ -591,6 +656,43 @@ def _per_sample(data, topic, shape, what):
             f'{topic}: expected {" x ".join(map(str, shape))} values per message ({what}), '
             f'got {flat.shape[1]} (layout: {dims})')
     return flat.reshape((rows,) + tuple(shape))
+
+
+def _accepted_commands(data, n):
+    """The recorded commands the plant accepts: n finite values each (arm_sim's check).
+
+    Returns
+    -------
+    tuple
+        (values (K, n) V, log times (K,) ns, how many recorded commands were left out).
+    """
+    series = data[TOPIC_COMMANDS]
+    if series.ragged is None:
+        values, log_times, rejected = (_per_sample(data, TOPIC_COMMANDS, (n,), 'joint'),
+                                       series.log_time_ns, 0)
+    else:
+        groups = series.ragged
+        if n not in groups:
+            raise AnalysisError(
+                f'{TOPIC_COMMANDS}: no message holds {n} values (one per joint); lengths '
+                + ', '.join(f'{length} ({len(groups[length][0])} messages)'
+                            for length in sorted(groups)) + f', {series.undecodable} '
+                'undecodable')
+        values, log_times, _ = groups[n]
+        rejected = series.undecodable + sum(len(rows) for length, (rows, _, _) in
+                                            groups.items() if length != n)
+    finite = np.isfinite(values).all(axis=1)
+    if not finite.all():
+        rejected += int(values.shape[0] - np.count_nonzero(finite))
+        values, log_times = values[finite], log_times[finite]
+    return values, log_times, rejected
+
+
+def with_warnings(error, warning_list):
+    """An AnalysisError carrying the bag's warnings: a cut bag explains a failure after it."""
+    if not warning_list:
+        return error
+    return AnalysisError(f'{error} (the bag: ' + '; '.join(warning_list) + ')')
 
 
 def _check_stamps(stamps, topic):
@@ -680,10 +782,16 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignmen
     if data is None:
         data = read_bag(path, TRACE_REQUIRED_TOPICS + TRACE_OPTIONAL_TOPICS,
                         required=TRACE_REQUIRED_TOPICS)
-    else:
-        missing = [t for t in TRACE_REQUIRED_TOPICS if t not in data]
-        if missing:
-            raise AnalysisError(f'bag {str(path)!r} has no messages on {missing[0]} (needed)')
+    try:
+        return _read_trace(path, scenario, controller, max_tail, data, alignment)
+    except AnalysisError as error:
+        raise with_warnings(error, data.warnings) from None
+
+
+def _read_trace(path, scenario, controller, max_tail, data, alignment):
+    missing = [t for t in TRACE_REQUIRED_TOPICS if t not in data]
+    if missing:
+        raise AnalysisError(f'bag {str(path)!r} has no messages on {missing[0]} (needed)')
     joints = data[TOPIC_JOINT_STATES]
     names = joints.names
     n = len(names)
@@ -695,7 +803,6 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignmen
         TOPIC_MOTOR_STATES: _per_sample(data, TOPIC_MOTOR_STATES, (2, n),
                                         'quantity 2 x joint'),
         TOPIC_REFERENCE: _per_sample(data, TOPIC_REFERENCE, (4, n), 'derivative 4 x joint'),
-        TOPIC_COMMANDS: _per_sample(data, TOPIC_COMMANDS, (n,), 'joint'),
         TOPIC_TRUE_DISTURBANCES: _per_sample(data, TOPIC_TRUE_DISTURBANCES, (2, n),
                                              'channel 2 x joint'),
     }
@@ -717,19 +824,41 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignmen
         candidates = first_label.split(',') if first_label else []
         labels = candidates if len(candidates) == m else []
 
+    # A command from another publisher, of a length or with values the plant rejects, was
+    # never applied: left out (issue 13, defect 1). What was applied is /motor_states row 1.
+    commands, command_log_ns, rejected = _accepted_commands(data, n)
+    if rejected:
+        _warn(data.warnings, f'bag {str(data.source.path)!r}: {rejected} commands the plant '
+              'rejected (wrong length / non-finite) were left out')
+    data.rejected_commands = rejected
+    arrays[TOPIC_COMMANDS] = commands
+    log_times = {topic: data[topic].log_time_ns for topic in arrays}
+    log_times[TOPIC_COMMANDS] = command_log_ns
+
     counts = {TOPIC_JOINT_STATES: len(joints)}
     counts.update({topic: values.shape[0] for topic, values in arrays.items()})
+    # Commands beyond one per sample (a stray publisher's) are no sign of a realtime run.
+    counts[TOPIC_COMMANDS] = min(counts[TOPIC_COMMANDS], len(joints))
     if alignment not in ('auto', 'order', 'time'):
         raise AnalysisError(f'alignment: expected auto, order or time, got {alignment!r}')
     if alignment == 'time' or (alignment == 'auto' and any(
             abs(count - counts[TOPIC_JOINT_STATES]) > max_tail for count in counts.values())):
-        return _time_aligned_trace(data, joints, arrays, labels, scenario, controller)
+        return _time_aligned_trace(data, joints, arrays, log_times, labels, scenario,
+                                   controller, max_tail)
     k = align_counts(counts, TOPIC_JOINT_STATES, max_tail)
     cut = {topic: count - k for topic, count in counts.items() if count != k}
     if cut:
         _warn(data.warnings, f'bag {str(data.source.path)!r}: run cut to {k} samples; '
               'dropped the last ' + ', '.join(f'{c} of {t}' for t, c in sorted(cut.items())))
 
+    # The command of sample k is the voltage applied over [t_k, t_k+1] (row 1 of sample k+1,
+    # bit for bit what the plant took); the last sample's, never applied, is the newest
+    # command. So a stray command, even one the plant took, cannot shift the others.
+    motors = arrays[TOPIC_MOTOR_STATES]
+    command = np.empty((k, n))
+    applied = motors[1:k + 1, 1, :]
+    command[:applied.shape[0]] = applied
+    command[applied.shape[0]:] = commands[-1]
     stamps = joints.fields['stamp_ns'][:k]
     ee_position, ee_reference = _end_effector_arrays(data, k)
     estimate = arrays.get(TOPIC_ESTIMATED_DISTURBANCES)
@@ -738,7 +867,7 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignmen
         time=stamps * 1e-9, joint_names=list(names),
         position=joints.fields['position'][:k], velocity=joints.fields['velocity'][:k],
         current=arrays[TOPIC_MOTOR_STATES][:k, 0, :].copy(),
-        reference=arrays[TOPIC_REFERENCE][:k], command=arrays[TOPIC_COMMANDS][:k],
+        reference=arrays[TOPIC_REFERENCE][:k], command=command,
         true_disturbance=arrays[TOPIC_TRUE_DISTURBANCES][:k],
         estimated_disturbance=None if estimate is None else estimate[:k],
         diagnostics=None if diagnostics is None else diagnostics[:k],
@@ -779,18 +908,38 @@ def _newest_logged(log_time_ns, values, stamps):
     return values[index]
 
 
-def _time_aligned_trace(data, joints, arrays, labels, scenario, controller):
+def _time_aligned_trace(data, joints, arrays, log_times, labels, scenario, controller,
+                        max_tail):
     """A Trace whose samples take each topic's newest message logged by their stamp."""
     stamps = joints.fields['stamp_ns']
-    aligned = {topic: _newest_logged(data[topic].log_time_ns, values, stamps)
-               for topic, values in arrays.items()}
     # Motor states are published with the sample, so they align exactly: row 1 of sample
     # k + 1 is the voltage applied over [t_k, t_k+1]; the last sample keeps the command held.
     motors = arrays[TOPIC_MOTOR_STATES]
-    if motors.shape[0] != stamps.size:
+    k = min(motors.shape[0], stamps.size)
+    if max(motors.shape[0], stamps.size) - k > max_tail:
         raise AnalysisError(f'{TOPIC_MOTOR_STATES} has {motors.shape[0]} messages but '
                             f'{TOPIC_JOINT_STATES} has {stamps.size}: both come from arm_sim '
                             'with every sample, so the bag lost messages')
+    if k != stamps.size or k != motors.shape[0]:
+        # The plant (or the recorder) stopped between the two messages of its last sample,
+        # unless the motor states were lost mid-run: those after the loss then belong to
+        # the next sample, and are logged one sample later than before it.
+        period = int(np.median(np.diff(stamps)))
+        late = log_times[TOPIC_MOTOR_STATES][:k] - stamps[:k]
+        if k >= 4 and np.median(late[k // 2:]) - np.median(late[:k // 2]) >= period / 2:
+            raise AnalysisError(
+                f'{TOPIC_MOTOR_STATES} has {motors.shape[0]} messages but '
+                f'{TOPIC_JOINT_STATES} has {stamps.size}, and the later ones are logged a '
+                'sample late: the bag lost messages mid-run, not at its end')
+        longer = TOPIC_JOINT_STATES if stamps.size > k else TOPIC_MOTOR_STATES
+        _warn(data.warnings, f'bag {str(data.source.path)!r}: run cut to {k} samples, the '
+              f'last complete one; dropped the last {abs(stamps.size - motors.shape[0])} of '
+              f'{longer}')
+        stamps, motors = stamps[:k], motors[:k]
+        joints = dataclasses.replace(joints, log_time_ns=joints.log_time_ns[:k], fields={
+            key: values[:k] for key, values in joints.fields.items()})
+    aligned = {topic: _newest_logged(log_times[topic], values, stamps)
+               for topic, values in arrays.items()}
     command = np.vstack((motors[1:, 1, :], aligned[TOPIC_COMMANDS][-1:]))
     _warn(data.warnings, f'bag {str(data.source.path)!r}: topics have different counts '
           '(a realtime run): samples aligned by log time, command = the applied voltage')

@@ -36,6 +36,7 @@ import dataclasses
 import json
 import multiprocessing
 from pathlib import Path
+import signal
 import sys
 import threading
 import time
@@ -453,7 +454,7 @@ def make_figures(trace, out_dir, window_start=None, observer_used=True, jobs=1):
         global _PENDING
         _PENDING = [(draw, out / filename) for _, filename, draw in figures]
         try:
-            with multiprocessing.get_context('fork').Pool(jobs) as pool:
+            with multiprocessing.get_context('fork').Pool(jobs, _ignore_sigint) as pool:
                 pool.map(_draw_pending, range(len(figures)), chunksize=1)
         finally:
             _PENDING = None
@@ -475,6 +476,12 @@ def fork_is_safe():
     """
     return ('fork' in multiprocessing.get_all_start_methods()
             and threading.active_count() == 1 and 'rclpy' not in sys.modules)
+
+
+def _ignore_sigint():
+    # Ctrl-C reaches the whole process group: the parent stops the pool, so a worker's own
+    # KeyboardInterrupt would only add a traceback.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _draw_pending(index):
@@ -617,7 +624,13 @@ def report(path, out_dir=None, scenario=None, controller=None, evaluation_start=
     read_done = time.perf_counter()
     settings = resolve_settings(run, found, evaluation_start)
     trace = run.trace
-    document, observer_used = run_document(run, settings)
+    try:
+        document, observer_used = run_document(run, settings)
+    except AnalysisError as error:
+        if not run.warnings:
+            raise
+        # A cut bag explains an empty window: say so in the error (issue 13, defect 11).
+        raise AnalysisError(f'{error} (the bag: ' + '; '.join(run.warnings) + ')') from None
     metrics_done = time.perf_counter()
     out = Path(out_dir) if out_dir else default_out_dir(path)
     try:
@@ -638,6 +651,15 @@ def report(path, out_dir=None, scenario=None, controller=None, evaluation_start=
 
 
 def main(argv=None):
+    """The ``report`` command: exit code 0, 2 for an error, 130 after Ctrl-C (one line)."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print(f'{PROG}: interrupted', file=sys.stderr)
+        return 130
+
+
+def _main(argv):
     parser = argparse.ArgumentParser(
         prog=PROG, description='Metrics, figures and a Markdown report of one run.')
     parser.add_argument('run', help='bag directory or .mcap, trace .npz, or results directory')

@@ -44,7 +44,7 @@ def synthetic_run(k, n=2, seed=0):
     """Arrays of a K-sample run of n joints (not physical, but distinct everywhere)."""
     rng = np.random.default_rng(seed)
     t = np.arange(k) * PERIOD_NS * 1e-9
-    return {
+    run = {
         'stamp_ns': np.arange(k, dtype=np.int64) * PERIOD_NS,
         'position': np.sin(t)[:, None] + rng.normal(0, 1e-3, (k, n)),
         'velocity': rng.normal(size=(k, n)),
@@ -59,6 +59,10 @@ def synthetic_run(k, n=2, seed=0):
         'ee_position': rng.normal(size=(k, 2, 3)),
         'ee_reference': rng.normal(size=(k, 2, 3)),
     }
+    # As arm_sim reports it: row 1 of sample k + 1 is the command applied over [t_k, t_k+1].
+    run['motor'][0, 1] = 0.0
+    run['motor'][1:, 1] = run['command'][:-1]
+    return run
 
 
 TOPICS = {
