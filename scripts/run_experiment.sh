@@ -70,46 +70,86 @@ if [ -e "$out/bag" ]; then
   exit 2
 fi
 
+# Each node runs in a session (and process group) of its own, led by its `ros2 run`: the
+# group is what must be gone when the node is stopped, whatever happened to `ros2 run`. With
+# setpriv, `ros2 run` gets SIGTERM (a stop it forwards) if this script dies without stopping
+# it; a node gets SIGTERM if its `ros2 run` dies (absmc_common.ros_node.stop_with_parent).
+supervise=(setsid)
+if command -v setpriv > /dev/null; then
+  supervise+=(setpriv --pdeathsig TERM)
+fi
 declare -A pids=()
 start() {  # name package executable [extra ROS arguments...]
   local name=$1 package=$2 executable=$3
   shift 3
   # A script's background jobs start with SIGINT ignored, until `ros2 run` has set its
   # handler: restored here, so that a Ctrl-C during start-up is not lost.
-  (trap - INT QUIT; exec ros2 run "$package" "$executable" --ros-args --params-file \
-    "$params" "$@") > "$out/logs/$name.log" 2>&1 &
+  (trap - INT QUIT; exec "${supervise[@]}" ros2 run "$package" "$executable" --ros-args \
+    --params-file "$params" "$@") > "$out/logs/$name.log" 2>&1 &
   pids[$name]=$!
 }
 
+# Whether process group $1 has a live (not zombie) process.
+group_alive() {
+  ps -A -o pgid=,stat= | awk -v g="$1" '$1 == g && $2 !~ /^Z/ { found = 1 } END { exit !found }'
+}
+
 # Each pid is a `ros2 run`, which forwards SIGINT to the node (its child) and waits for it.
+# The node's process group is waited for: a `ros2 run` that died (killed, or failing on a
+# full disk) leaves its node running, which then gets SIGINT itself.
 stop_all() {
-  local name
+  local name pid orphaned
   for name in "${!pids[@]}"; do
     kill -INT "${pids[$name]}" 2> /dev/null || true
   done
   local deadline=$((SECONDS + stop_timeout))
   for name in "${!pids[@]}"; do
-    while kill -0 "${pids[$name]}" 2> /dev/null && [ $SECONDS -lt $deadline ]; do
+    pid=${pids[$name]}
+    orphaned=0
+    while [ $SECONDS -lt $deadline ]; do
+      if ! kill -0 "$pid" 2> /dev/null; then
+        group_alive "$pid" || break
+        if [ $orphaned = 0 ]; then
+          orphaned=1
+          echo "run_experiment: $name: ros2 run is gone but its node is not; stopping it" >&2
+          kill -INT -- "-$pid" 2> /dev/null || true
+        fi
+      fi
       sleep 0.1
     done
-    if kill -0 "${pids[$name]}" 2> /dev/null; then
-      # SIGUSR1: the node prints its threads' stacks to its log (faulthandler). The node is
-      # killed first: `ros2 run` killed alone would leave it orphaned and running.
+    if kill -0 "$pid" 2> /dev/null || group_alive "$pid"; then
+      # SIGUSR1: the node prints its threads' stacks to its log (faulthandler); `ros2 run`
+      # itself would die of it. Then the whole group is killed, `ros2 run` last.
       echo "run_experiment: $name did not stop within ${stop_timeout} s of SIGINT;" \
         "killing it (its stack: $out/logs/$name.log)" >&2
-      pkill -USR1 -P "${pids[$name]}" 2> /dev/null || true
+      if kill -0 "$pid" 2> /dev/null; then
+        pkill -USR1 -P "$pid" 2> /dev/null || true
+      else
+        kill -USR1 -- "-$pid" 2> /dev/null || true
+      fi
       sleep 0.5
-      pkill -KILL -P "${pids[$name]}" 2> /dev/null || true
+      pkill -KILL -P "$pid" 2> /dev/null || true
+      kill -KILL -- "-$pid" 2> /dev/null || true
       local waited=0
-      while kill -0 "${pids[$name]}" 2> /dev/null && [ $waited -lt 20 ]; do
+      while group_alive "$pid" && [ $waited -lt 50 ]; do
         sleep 0.1
         waited=$((waited + 1))
       done
-      kill -KILL "${pids[$name]}" 2> /dev/null || true
     fi
-    wait "${pids[$name]}" 2> /dev/null || true
+    wait "$pid" 2> /dev/null || true
   done
   pids=()
+}
+
+# ': <the last error line of the node's log>', or a full disk, and where the log is.
+reason_in_log() {
+  local log="$out/logs/$1.log" line
+  line=$(grep -a -i -E '(error|no space left)' "$log" 2> /dev/null | tail -n 1 | cut -c 1-300)
+  [ -n "$line" ] && printf ': %s' "$line"
+  if [ "$(df -P -k "$out" 2> /dev/null | awk 'NR == 2 { print $4 }')" = 0 ]; then
+    printf ' (no space left on the device of %s)' "$out"
+  fi
+  printf ' (see %s)' "$log"
 }
 
 fail() {
@@ -149,8 +189,9 @@ if [ "$layout" = container ]; then
       "$out/bag" /motor_voltage_controller/diagnostics > "$out/recorder.yaml"
     container_args=(--params-file "$out/recorder.yaml")
   fi
-  (trap - INT QUIT; exec ros2 run absmc_bringup graph_container --nodes "$nodes" \
-    --ros-args --params-file "$params" "${container_args[@]}") > "$out/logs/arm_sim.log" 2>&1 &
+  (trap - INT QUIT; exec "${supervise[@]}" ros2 run absmc_bringup graph_container --nodes \
+    "$nodes" --ros-args --params-file "$params" "${container_args[@]}") \
+    > "$out/logs/arm_sim.log" 2>&1 &
   pids[arm_sim]=$!
   record_in_container=$record
   record=0
@@ -172,7 +213,7 @@ while kill -0 "${pids[arm_sim]}" 2> /dev/null; do
       code=0
       wait "${pids[$name]}" || code=$?
       unset "pids[$name]"
-      fail "$name exited early with code $code (see $out/logs/$name.log)"
+      fail "$name exited early with code $code$(reason_in_log "$name")"
     fi
   done
   sleep 0.2

@@ -56,7 +56,8 @@ from absmc_bringup.bag_writer import TIMESTAMP_MODES
 from absmc_common import graph
 from absmc_common.errors import AbsmcError
 from absmc_common.parameters import Param, ParameterError
-from absmc_common.ros_node import enable_stack_dumps, make_executor, StopRequest
+from absmc_common.ros_node import enable_stack_dumps, make_executor, stop_with_parent
+from absmc_common.ros_node import StopRequest
 from absmc_common.ros_parameters import declare_parameters
 
 DEFAULT_TOPICS = [
@@ -406,6 +407,7 @@ def main(args=None):
     enable_stack_dumps()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopRequest().install()
+    stop_with_parent()
     node = None
     code = 0
     try:

@@ -2,6 +2,7 @@
 
 import faulthandler
 import gc
+import os
 import signal
 import sys
 import time
@@ -27,6 +28,34 @@ def enable_stack_dumps():
     just before killing it, so that the node's log says where it hung.
     """
     faulthandler.register(signal.SIGUSR1, all_threads=True)
+
+
+# The parent as first seen (at import, early in the node's start-up): a later change means it
+# died before stop_with_parent armed the kernel's signal.
+_FIRST_PARENT = os.getppid()
+
+
+def stop_with_parent(signum=signal.SIGTERM):
+    """Have the kernel send ``signum`` to this process when its parent dies (Linux only).
+
+    The parent is the `ros2 run` that supervises the node: if it dies without forwarding a
+    stop (killed, or failing on a full disk), the node stops instead of running on as an
+    orphan. Call it after :meth:`StopRequest.install`, so that the signal is a stop request.
+
+    Returns
+    -------
+    bool
+        Whether the request is armed.
+    """
+    if not sys.platform.startswith('linux'):
+        return False
+    import ctypes
+    pr_set_pdeathsig = 1
+    if ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, int(signum), 0, 0, 0) != 0:
+        return False
+    if os.getppid() != _FIRST_PARENT:
+        os.kill(os.getpid(), signum)
+    return True
 
 
 class StopRequest:
@@ -101,6 +130,7 @@ def run_nodes(factories, args=None, label=None):
     enable_stack_dumps()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopRequest().install()
+    stop_with_parent()
     nodes = []
     code = 0
     try:
