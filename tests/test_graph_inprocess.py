@@ -112,7 +112,9 @@ def test_realtime_watchdog_applies_zero_volts_and_releases(tmp_path):
     from arm_sim.arm_sim_node import ArmSimNode
 
     scenario = prepare('paper_sim', tmp_path, mode='realtime')
-    scenario = scenario.with_overrides({'arm_sim': {'duration': 0.0, 'command_timeout': 0.05}})
+    # Longer than the test: the runners refuse duration 0 ('until stopped').
+    scenario = scenario.with_overrides({'arm_sim': {'duration': 3600.0,
+                                                    'command_timeout': 0.05}})
     params = scenario.write_parameter_file(tmp_path / 'params.yaml')
     context = rclpy.Context()
     rclpy.init(args=['--ros-args', '--params-file', str(params)], context=context,

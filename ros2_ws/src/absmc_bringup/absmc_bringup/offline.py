@@ -20,6 +20,8 @@ Usage::
 
 import argparse
 import json
+import math
+import os
 from pathlib import Path
 import sys
 
@@ -28,14 +30,10 @@ import numpy as np
 from absmc_analysis.metrics import ARM_METRIC_UNITS, ARM_SIDES, BOX_METRIC_UNITS
 from absmc_analysis.metrics import compute_metrics, format_summary, METRIC_UNITS, Trace
 from absmc_bringup.errors import BringupError
-from absmc_bringup.scenario import Scenario
-from absmc_common import graph
+from absmc_bringup.scenario import close_cores, Scenario
 from absmc_common.errors import AbsmcError
 from absmc_common.timing import ns_to_s
-from absmc_controller.controllers import build_controller, CONTROLLER_TYPES
-import arm_sim.config
-from ndo_observer.observer import build_observer
-from trajectory_gen.trajectories import build_trajectory
+from absmc_controller.controllers import CONTROLLER_TYPES
 
 
 def run(scenario, controller_type=None):
@@ -51,29 +49,30 @@ def run(scenario, controller_type=None):
     Raises
     ------
     BringupError
-        When the controller produces a non-finite command (it is never applied).
+        When a core refuses its parameters (naming the node), when the trace would not fit
+        in the memory available (before anything is allocated), or when the controller
+        produces a non-finite command (it is never applied).
     """
     names = scenario.joint_names
     n = len(names)
-    nodes = scenario.nodes
-    plant = arm_sim.config.build_plant(nodes[graph.NODE_ARM_SIM], names, scenario.period_ns)
-    observer = build_observer(nodes[graph.NODE_OBSERVER], n)
-    trajectory = build_trajectory(nodes[graph.NODE_TRAJECTORY], n)
-    controller = build_controller(nodes[graph.NODE_CONTROLLER], n, scenario.sample_period,
-                                  controller_type)
-    steps = int(round(scenario.duration / scenario.sample_period))
+    steps = scenario.samples
     if steps < 2:
         raise BringupError(f'duration {scenario.duration!r} s is shorter than two samples')
-
-    time = np.empty(steps)
-    state = np.empty((steps, 3, n))
-    reference = np.empty((steps, 4, n))
-    command = np.empty((steps, n))
-    truth = np.empty((steps, 2, n))
-    estimate = np.empty((steps, 2, n))
+    cores = scenario.build_cores(controller_type)
+    plant, observer, trajectory, controller = cores
     labels = list(controller.DIAGNOSTIC_LABELS)
-    diagnostics = np.empty((steps, len(labels), n))
-    recorder = _CartesianRecorder(plant, trajectory, steps)
+    shapes = {'time': (steps,), 'state': (steps, 3, n), 'reference': (steps, 4, n),
+              'command': (steps, n), 'truth': (steps, 2, n), 'estimate': (steps, 2, n),
+              'diagnostics': (steps, len(labels), n)}
+    cartesian = _CartesianRecorder.shapes(plant, trajectory, steps)
+    try:
+        arrays = _allocate(scenario, steps, {**shapes, **cartesian})
+    except BringupError:
+        close_cores(cores)
+        raise
+    time, state, reference, command, truth, estimate, diagnostics = (
+        arrays[key] for key in shapes)
+    recorder = _CartesianRecorder(plant, trajectory, {key: arrays[key] for key in cartesian})
 
     q, dq, i = plant.state
     observer.reset(q, dq, i)
@@ -105,6 +104,42 @@ def run(scenario, controller_type=None):
                  **recorder.arrays())
 
 
+def available_memory():
+    """Memory the kernel can give without swapping, in bytes, or None when unknown.
+
+    ``MemAvailable`` of /proc/meminfo (Linux), else the free physical pages.
+    """
+    try:
+        with open('/proc/meminfo', encoding='ascii') as stream:
+            for line in stream:
+                if line.startswith('MemAvailable:'):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf('SC_AVPHYS_PAGES') * os.sysconf('SC_PAGE_SIZE')
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
+def _allocate(scenario, steps, shapes):
+    """Allocate the trace's float64 arrays, or refuse on one line if they cannot fit."""
+    needed = 8 * sum(math.prod(shape) for shape in shapes.values())
+    available = available_memory()
+
+    def refusal(detail):
+        return BringupError(
+            f'{scenario.path}: arm_sim: duration = {scenario.duration!r} s is {steps} samples; '
+            f'the offline trace needs {needed} B ({needed / 2**30:.3g} GiB), {detail}')
+
+    if available is not None and needed > available:
+        raise refusal(f'{available} B ({available / 2**30:.3g} GiB) are available')
+    try:
+        return {key: np.empty(shape) for key, shape in shapes.items()}
+    except MemoryError:
+        raise refusal('more than this process can allocate') from None
+
+
 class _CartesianRecorder:
     """End-effector, wrist and box data of a run, recorded when plant and trajectory have them.
 
@@ -116,24 +151,30 @@ class _CartesianRecorder:
         ``box_closure()``.
     trajectory : object
         Recorded: ``cartesian_sample(t)``, (2, 3) m, when the trajectory has it.
-    steps : int
-        Number of samples K.
+    data : dict
+        Trace field -> array to fill, shaped as :meth:`shapes` says.
     """
 
-    def __init__(self, plant, trajectory, steps):
+    def __init__(self, plant, trajectory, data):
         self.plant = plant
         self.trajectory = trajectory
-        self.data = {}
+        self.data = data
+
+    @staticmethod
+    def shapes(plant, trajectory, steps):
+        """Trace field -> array shape for the data this plant and trajectory have."""
+        shapes = {}
         if hasattr(plant, 'end_effector_poses'):
-            self.data['ee_position'] = np.empty((steps, len(ARM_SIDES), 3))
+            shapes['ee_position'] = (steps, len(ARM_SIDES), 3)
         if hasattr(plant, 'wrist_wrenches'):
-            self.data['wrist_wrench'] = np.empty((steps, len(ARM_SIDES), 6))
+            shapes['wrist_wrench'] = (steps, len(ARM_SIDES), 6)
         if getattr(plant, 'box', None) is not None:
-            self.data['box_pose'] = np.empty((steps, 7))
-            self.data['box_closure_wrench'] = np.empty((steps, 6))
-            self.data['box_closure_error'] = np.empty((steps, 2))
+            shapes['box_pose'] = (steps, 7)
+            shapes['box_closure_wrench'] = (steps, 6)
+            shapes['box_closure_error'] = (steps, 2)
         if hasattr(trajectory, 'cartesian_sample'):
-            self.data['ee_reference'] = np.empty((steps, len(ARM_SIDES), 3))
+            shapes['ee_reference'] = (steps, len(ARM_SIDES), 3)
+        return shapes
 
     def record(self, k, t):
         """Record sample k at time t (s), before the plant steps."""

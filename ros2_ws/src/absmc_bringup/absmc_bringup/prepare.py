@@ -2,7 +2,9 @@
 
 ``scripts/run_experiment.sh`` calls it before starting any node, so a bad scenario is
 refused with one line before anything runs, and the run directory keeps the exact,
-complete parameters every node received (``params.yaml``)::
+complete parameters every node received (``params.yaml``). Besides the parameters it builds
+every core (plant, observer, trajectory, controller) as the nodes will, without stepping, so
+a bad disturbance term or a wrong array length is refused here with the node's reason::
 
     ros2 run absmc_bringup prepare --scenario paper_sim --controller pid_rc \\
         --mode lockstep --out results/run1
@@ -36,6 +38,7 @@ def prepare(scenario_name, out_dir, controller=None, mode=None, wait_for_subscri
     if wait_for_subscribers is not None:
         overrides[graph.NODE_ARM_SIM] = {'wait_for_subscribers': wait_for_subscribers}
     scenario = Scenario.load(scenario_name).with_overrides(overrides)
+    scenario.check_cores()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     scenario.write_parameter_file(out / 'params.yaml')

@@ -5,14 +5,22 @@ A scenario is a ROS 2 parameter file keyed by node name (``arm_sim``, ``ndo_obse
 extra section, ``experiment``, read by the runners and the analysis. The nodes read their
 own section when started with ``--ros-args --params-file``; the offline runner reads them
 all, through the same parameter lists, so both refuse the same mistakes.
+
+Every node section and ``experiment`` must be present (an empty ``ros__parameters: {}``
+takes the defaults on purpose); ``/**`` is optional. Before anything runs, the runners also
+build every core from the validated parameters (:meth:`Scenario.check_cores`), so what a
+node would refuse at start-up is refused with the node's reason, on one line.
 """
 
+from collections import namedtuple
+import math
 from pathlib import Path
 
 import yaml
 
 from absmc_bringup.errors import BringupError
 from absmc_common import graph
+from absmc_common.errors import AbsmcError
 from absmc_common.parameters import Param, ParameterError, read_parameter_file
 from absmc_common.parameters import to_parameter_file, validate
 from absmc_common.timing import period_to_ns
@@ -29,6 +37,16 @@ NODE_PARAMETERS = {
 }
 
 _USE_SIM_TIME = Param('use_sim_time', True, 'nodes run on the clock published by arm_sim')
+
+# Every node's section and the experiment's: a missing one would silently take defaults
+# (a controller model that is not the plant's, say).
+REQUIRED_SECTIONS = tuple(NODE_PARAMETERS) + (graph.SECTION_EXPERIMENT,)
+
+# The cores of one run, as the nodes build them.
+Cores = namedtuple('Cores', 'plant observer trajectory controller')
+
+# The largest time a ROS stamp holds (builtin_interfaces/Time.sec is an int32), s.
+MAX_DURATION = float(2**31 - 1)
 
 
 def scenario_directories():
@@ -75,6 +93,14 @@ def find_scenario(name_or_path):
 class Scenario:
     """A validated scenario.
 
+    Besides each section's parameters, a scenario must hold every node section and
+    ``experiment`` (:data:`REQUIRED_SECTIONS`); the shared parameters (``joint_names``,
+    ``sample_period``, ``mode``) must agree across the nodes; ``joint_names`` must list at
+    least one joint, each once, without spaces; ``duration`` must be finite, at least two
+    samples and at most :data:`MAX_DURATION` (arm_sim_node started on its own takes
+    ``duration: 0`` as "until stopped"; the runners need a bounded run). Refusals are
+    one-line BringupErrors naming the file, the section and the value.
+
     Attributes
     ----------
     name : str
@@ -96,6 +122,11 @@ class Scenario:
         if unknown:
             raise BringupError(f'{where}unknown section {unknown[0]!r}; expected one of: '
                                + ', '.join(sorted(known)))
+        missing = [name for name in REQUIRED_SECTIONS if name not in sections]
+        if missing:
+            raise BringupError(f'{where}missing section {missing[0]!r}; a scenario sets every '
+                               'section (an empty ros__parameters: {} takes the defaults): '
+                               + ', '.join(REQUIRED_SECTIONS))
         shared = sections.get('/**', {})
         try:
             validate(graph.COMMON_PARAMETERS + [_USE_SIM_TIME], shared, where + '/**: ')
@@ -112,7 +143,46 @@ class Scenario:
             self.period_ns = period_to_ns(self.sample_period)
         except (ParameterError, ValueError) as error:
             raise BringupError(str(error)) from None
+        self._check_shared(where)
+        self._check_run_length(where)
         self._sections = sections
+
+    def _check_shared(self, where):
+        """The shared parameters agree across nodes; joint names are usable."""
+        first = graph.NODE_ARM_SIM
+        for param in graph.COMMON_PARAMETERS:
+            expected = self.nodes[first][param.name]
+            for node, values in self.nodes.items():
+                if values[param.name] != expected:
+                    raise BringupError(
+                        f'{where}{node}: {param.name} = {values[param.name]!r} differs from '
+                        f"{first}'s {expected!r}; every node must use the same value (set it "
+                        'once, under /**)')
+        names = self.joint_names
+        if not names:
+            raise BringupError(f'{where}joint_names is empty; expected at least one joint name')
+        seen = set()
+        for name in names:
+            if not name or name.split() != [name]:
+                raise BringupError(f'{where}joint_names: {name!r} is not a joint name; '
+                                   'expected a non-empty name without spaces')
+            if name in seen:
+                raise BringupError(f'{where}joint_names: {name!r} appears more than once; '
+                                   'expected each joint once')
+            seen.add(name)
+
+    def _check_run_length(self, where):
+        """A bounded run of at least two samples."""
+        duration = self.duration
+        period = self.sample_period
+        name = f'{where}{graph.NODE_ARM_SIM}: duration'
+        if not math.isfinite(duration) or duration > MAX_DURATION:
+            raise BringupError(f'{name} = {duration!r} s: expected a finite duration of at '
+                               f'most {MAX_DURATION:.0f} s (the largest ROS time stamp)')
+        if self.samples < 2:
+            raise BringupError(
+                f'{name} = {duration!r} s is shorter than two samples of {period!r} s; the '
+                'runners need a bounded run (0, "until stopped", is for arm_sim_node alone)')
 
     @classmethod
     def load(cls, name_or_path):
@@ -140,9 +210,61 @@ class Scenario:
         return self.nodes[graph.NODE_ARM_SIM]['duration']
 
     @property
+    def samples(self):
+        """Number of samples K the run simulates (times 0, Ts, ..., (K-1)*Ts)."""
+        return int(round(self.duration / self.sample_period))
+
+    @property
     def controller_type(self):
         """The controller the scenario selects."""
         return self.nodes[graph.NODE_CONTROLLER]['controller_type']
+
+    def build_cores(self, controller_type=None):
+        """Build plant, observer, trajectory and controller as the nodes do, without stepping.
+
+        Parameters
+        ----------
+        controller_type : str, optional
+            Overrides the scenario's controller.
+
+        Returns
+        -------
+        Cores
+            Close them with :func:`close_cores` (the PyBullet plants hold a physics client).
+
+        Raises
+        ------
+        BringupError
+            Naming the file, the node and the node's own reason, on one line.
+        """
+        names = self.joint_names
+        n = len(names)
+        builders = (
+            (graph.NODE_ARM_SIM,
+             lambda values: arm_sim.config.build_plant(values, names, self.period_ns)),
+            (graph.NODE_OBSERVER,
+             lambda values: ndo_observer.observer.build_observer(values, n)),
+            (graph.NODE_TRAJECTORY,
+             lambda values: trajectory_gen.trajectories.build_trajectory(values, n)),
+            (graph.NODE_CONTROLLER,
+             lambda values: absmc_controller.controllers.build_controller(
+                 values, n, self.sample_period, controller_type)),
+        )
+        cores = []
+        try:
+            for node, build in builders:
+                try:
+                    cores.append(build(self.nodes[node]))
+                except AbsmcError as error:
+                    raise BringupError(f'{self.path}: {node}: {error}') from None
+        except BaseException:
+            close_cores(cores)
+            raise
+        return Cores(*cores)
+
+    def check_cores(self, controller_type=None):
+        """Refuse, as :meth:`build_cores` does, what a node would refuse at start-up."""
+        close_cores(self.build_cores(controller_type))
 
     def with_overrides(self, overrides):
         """A new scenario with ``{node: {name: value}}`` overrides, validated again."""
@@ -164,3 +286,11 @@ class Scenario:
             yaml.safe_dump(to_parameter_file(sections), stream, default_flow_style=None,
                            sort_keys=False)
         return Path(path)
+
+
+def close_cores(cores):
+    """Release what the cores hold (the PyBullet plants' physics clients); None is skipped."""
+    for core in cores:
+        close = getattr(core, 'close', None)
+        if callable(close):
+            close()

@@ -101,8 +101,10 @@ class MotorJointModel:
     @classmethod
     def from_parameters(cls, values, prefix, joint_count):
         """Build the model from validated parameters named ``prefix.Kt`` and so on."""
+        # Broadcast here, so that a wrong length is named with its prefix (motor.Kt).
         return cls.from_physical(
-            **{key: values[f'{prefix}.{key}'] for key in TABLE_I}, joint_count=joint_count)
+            **{key: per_joint(values[f'{prefix}.{key}'], f'{prefix}.{key}', joint_count)
+               for key in TABLE_I}, joint_count=joint_count)
 
     @property
     def joint_count(self):

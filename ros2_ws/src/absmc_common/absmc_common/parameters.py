@@ -212,8 +212,9 @@ def per_joint(values, name, joint_count):
     if array.size == 1:
         return np.full(joint_count, array[0])
     if array.size != joint_count:
+        expected = '1 value' if joint_count == 1 else f'1 or {joint_count} values'
         raise ParameterError(
-            f'{name}: expected 1 or {joint_count} values (one per joint), got {array.size}')
+            f'{name}: expected {expected} (one per joint), got {array.size}')
     return array.copy()
 
 
