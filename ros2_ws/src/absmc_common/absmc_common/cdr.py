@@ -26,6 +26,7 @@ import struct
 import numpy as np
 
 from absmc_common.errors import AbsmcError
+from absmc_common.graph import COMMAND_DIM_LABEL, command_label, COMMAND_SAMPLE_DIGITS
 
 _HEADER = b'\x00\x01\x00\x00'            # CDR_LE, no options
 _BODY = 4                               # alignment is relative to the end of the header
@@ -125,6 +126,34 @@ class MultiArrayEncoder(_Template):
         """Serialized message with ``values`` (array of this shape) as data."""
         self._write('data', values)
         return self._bytes()
+
+
+# Where a command's sample stamp lies: after the header, the dimension count and the
+# label's length, behind 'joint@' (absmc_common.graph.command_label).
+_COMMAND_DIGITS = slice(_BODY + 8 + len(COMMAND_DIM_LABEL) + 1,
+                        _BODY + 8 + len(COMMAND_DIM_LABEL) + 1 + COMMAND_SAMPLE_DIGITS)
+
+
+class CommandEncoder(MultiArrayEncoder):
+    """The controller's command: ``joint`` x n voltages, stamped with the sample they answer.
+
+    Parameters
+    ----------
+    joint_count : int
+        Number of joints n.
+    """
+
+    def __init__(self, joint_count):
+        super().__init__(((command_label(0), joint_count),))
+
+    def encode(self, sample, values):
+        """Serialized command for sample ``sample`` (int >= 0): ``values`` (n,) in V."""
+        digits = b'%0*d' % (COMMAND_SAMPLE_DIGITS, sample)
+        if sample < 0 or len(digits) != COMMAND_SAMPLE_DIGITS:
+            raise AbsmcError(f'command sample {sample}: expected 0 to '
+                             f'{10 ** COMMAND_SAMPLE_DIGITS - 1}')
+        self._buffer[_COMMAND_DIGITS] = digits
+        return super().encode(values)
 
 
 class JointStateEncoder(_Template):
@@ -333,6 +362,39 @@ class MultiArrayDecoder(_Cached):
         if data.size != size:
             raise AbsmcError(f'{data.size} values, expected {size} (shape {tuple(shape)})')
         return data.reshape(shape)
+
+
+class CommandDecoder(MultiArrayDecoder):
+    """Reads commands: ``decode_command(raw)`` returns ``(sample, data)``.
+
+    ``sample`` is the sample stamped by :class:`CommandEncoder` (None for a message without
+    a stamp: another publisher's), ``data`` the (n,) voltages; AbsmcError for a message
+    that is not n values. The stamp's digits are left out of the remembered constant
+    bytes, so consecutive commands are read without a parse.
+    """
+
+    def __init__(self, joint_count):
+        super().__init__()
+        self.shape = (int(joint_count),)
+        label = command_label(0).encode('utf-8')
+        # Bytes from the dimension count to the digits: count 1, label length, 'joint@'.
+        self._prefix = (struct.pack('<II', 1, len(label) + 1)
+                        + label[:_COMMAND_DIGITS.start - _BODY - 8])
+
+    def _stamped(self, raw):
+        return raw[:4] == _HEADER and raw[_BODY:_COMMAND_DIGITS.start] == self._prefix
+
+    def _remember(self, raw, constant_ranges):
+        if self._stamped(raw):
+            ((start, end),) = constant_ranges
+            constant_ranges = [(start, _COMMAND_DIGITS.start), (_COMMAND_DIGITS.stop, end)]
+        super()._remember(raw, constant_ranges)
+
+    def decode_command(self, raw):
+        """(sample or None, data (n,) float64) of a command message."""
+        data = self.decode_shaped(raw, self.shape)
+        digits = bytes(raw[_COMMAND_DIGITS]) if self._stamped(raw) else b''
+        return (int(digits) if digits.isdigit() else None), data
 
 
 @dataclass(frozen=True)

@@ -72,3 +72,42 @@ EXPERIMENT_PARAMETERS += [
 # in m, each in its arm's base frame, for Cartesian trajectories (published by
 # trajectory_gen with every /reference).
 TOPIC_EE_REFERENCE = '/end_effector/reference'
+
+# Float64MultiArray, statistic x len(PLANT_STATUS_LABELS): the plant's counters since the
+# start of the run, published by arm_sim every statistics_period and once when the run is
+# complete (before its 'run complete' log line), in both modes. samples: samples stepped;
+# rejected_commands: malformed (wrong length, non-finite) commands of the controller;
+# limited_commands: commands beyond the command limit (clamped, or refused and 0 V applied);
+# stray_commands: commands not stamped by the controller for the sample (other publishers);
+# watchdog_samples: realtime samples stepped with 0 V for want of a fresh command;
+# out_of_range_samples: samples whose state left the plant's physical range (non-finite,
+# |current| above the current bound, a joint beyond its position limits);
+# watchdog_from_start: 1 when the realtime watchdog held 0 V from the first tick on, before
+# any command after sample 0's arrived; complete: 1 in the message sent at the end of a run.
+TOPIC_PLANT_STATUS = '/arm_sim/status'
+PLANT_STATUS_LABELS = ('samples', 'rejected_commands', 'limited_commands', 'stray_commands',
+                       'watchdog_samples', 'out_of_range_samples', 'watchdog_from_start',
+                       'complete')
+
+# The controller stamps every command with the sample it answers, in the label of the
+# layout's one dimension ('joint@<k>', k zero-padded to COMMAND_SAMPLE_DIGITS digits): the
+# plant applies a command only to the sample it was computed for, and refuses unstamped
+# commands (any other publisher's) as strays. rclpy 7.1.6 gives no publisher GID with a
+# message (and no message info at all under the EventsExecutor), so the stamp is how the
+# plant knows which command answers which sample.
+COMMAND_DIM_LABEL = 'joint'
+COMMAND_SAMPLE_DIGITS = 12
+
+
+def command_label(sample):
+    """The layout label of the command for sample ``sample`` (int >= 0)."""
+    return f'{COMMAND_DIM_LABEL}@{int(sample):0{COMMAND_SAMPLE_DIGITS}d}'
+
+
+def command_sample(label):
+    """The sample a command's layout label names, or None for an unstamped label."""
+    prefix = COMMAND_DIM_LABEL + '@'
+    digits = label[len(prefix):] if label.startswith(prefix) else ''
+    if len(digits) != COMMAND_SAMPLE_DIGITS or not digits.isdigit():
+        return None
+    return int(digits)

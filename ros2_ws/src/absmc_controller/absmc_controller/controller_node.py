@@ -17,12 +17,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from absmc_common import graph
-from absmc_common.cdr import JointStateDecoder, MultiArrayDecoder, MultiArrayEncoder
+from absmc_common.cdr import CommandEncoder, JointStateDecoder, MultiArrayDecoder
+from absmc_common.cdr import MultiArrayEncoder
 from absmc_common.errors import AbsmcError
 from absmc_common.ros_messages import GRAPH_QOS
 from absmc_common.ros_node import run_node
 from absmc_common.ros_parameters import declare_parameters
 from absmc_common.sync import SampleAligner
+from absmc_common.timing import period_to_ns
 from absmc_controller.controllers import build_controller, PARAMETERS
 
 
@@ -35,6 +37,7 @@ class ControllerNode(Node):
         self.joint_names = tuple(values['joint_names'])
         n = self.joint_count = len(self.joint_names)
         self.controller = build_controller(values, n, values['sample_period'])
+        self.period_ns = period_to_ns(values['sample_period'])
         self.invalid_commands = 0
         self.rejected_inputs = 0
         streams = ['joints', 'motors', 'reference']
@@ -51,7 +54,8 @@ class ControllerNode(Node):
         self._diagnostics_pub = self.create_publisher(
             Float64MultiArray, graph.TOPIC_CONTROLLER_DIAGNOSTICS, GRAPH_QOS)
         # CDR bytes in and out (absmc_common.cdr), not rclpy message objects: cheaper.
-        self._command_encoder = MultiArrayEncoder((('joint', n),))
+        # Stamped with the sample each command answers: the plant pairs them by it.
+        self._command_encoder = CommandEncoder(n)
         labels = self.controller.DIAGNOSTIC_LABELS
         self._diagnostics_encoder = MultiArrayEncoder(
             ((','.join(labels), len(labels)), ('joint', n)))
@@ -94,8 +98,11 @@ class ControllerNode(Node):
             self.rejected_inputs += 1
             self.get_logger().error(f'bad input ({error}): publishing 0 V',
                                     throttle_duration_sec=1.0)
-            self._command_pub.publish(self._command_encoder.encode(self._zero))
+            # The sample by count when its stamp is unreadable (lockstep drops none).
+            k = max(self._aligner.released + self._aligner.dropped - 1, 0)
+            self._command_pub.publish(self._command_encoder.encode(k, self._zero))
             return
+        k = max(round(joints.stamp_ns / self.period_ns), 0)
         command = self.controller.step(joints.position, joints.velocity, motors[0], reference,
                                        estimate)
         if not np.isfinite(command).all():
@@ -103,7 +110,7 @@ class ControllerNode(Node):
             self.get_logger().error(f'non-finite command {command.tolist()}: publishing 0 V',
                                     throttle_duration_sec=1.0)
             command = self._zero
-        self._command_pub.publish(self._command_encoder.encode(command))
+        self._command_pub.publish(self._command_encoder.encode(k, command))
         self._diagnostics_pub.publish(
             self._diagnostics_encoder.encode(self.controller.diagnostics))
 

@@ -7,12 +7,19 @@ from absmc_common.parameters import Param, per_joint
 from arm_sim import robot_model
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.errors import ArmSimError
-from arm_sim.plant import AnalyticJointPlant
+from arm_sim.plant import AnalyticJointPlant, DriveLimits, LIMIT_ACTIONS
 
 # 'pybullet_single_link': eq. (1) with the mechanics integrated by PyBullet
 # (arm_sim.pybullet_plant), same parameters and interface as 'analytic'.
 # 'dual_arm': the 14-joint humanoid arms (arm_sim.dual_arm_plant, docs/robot.md).
 PLANT_TYPES = ('analytic', 'pybullet_single_link', 'dual_arm')
+
+# The robot's drives are 48 V servo drives (docs/robot.md, shared/spec/realism.md); the
+# paper's single joint states no supply, and gets the same (its commands stay below 10 V).
+SUPPLY_VOLTAGE = 48.0
+# The current bound of the physical range, in stall currents command_limit/R: the back-EMF
+# of a joint driven backwards at speed can add at most about the supply's own current.
+CURRENT_BOUND_STALLS = 2.0
 
 PARAMETERS = (
     [
@@ -32,8 +39,17 @@ PARAMETERS = (
               low=0.0),
         Param('wait_for_subscribers', 0, 'lockstep: number of /joint_states subscribers '
               '(observer, controller, recorder) to wait for before sample 0', '', low=0),
-        Param('statistics_period', 1.0, 'realtime: period of the loop statistics', 's',
-              low=0.01),
+        Param('statistics_period', 1.0, 'period of the plant status (both modes) and of the '
+              'realtime loop statistics', 's', low=0.01),
+        Param('command_limit', [SUPPLY_VOLTAGE], "the drive's command limit, per joint: "
+              'commands beyond +-command_limit are limited (command_limit_action), counted '
+              'and logged', 'V', low=1e-9),
+        Param('command_limit_action', 'clamp', 'a command beyond command_limit: clamp = each '
+              'joint saturated at +-command_limit; reject = refused, 0 V applied over the '
+              'sample', choices=LIMIT_ACTIONS),
+        Param('current_limit', [0.0], 'physical range: |motor current| above this is out of '
+              'range (counted in the plant status, flagged in metrics.json), per joint; 0: '
+              f'{CURRENT_BOUND_STALLS:g} x command_limit / motor.R', 'A', low=0.0),
     ]
     + motor_parameters('motor')
     + [
@@ -76,7 +92,9 @@ def build_plant(values, joint_names, period_ns):
     if plant_type == 'dual_arm':
         # Imported here: only the multibody plants need pybullet.
         from arm_sim.dual_arm_plant import build_dual_arm_plant
-        return build_dual_arm_plant(values, joint_names, period_ns)
+        plant = build_dual_arm_plant(values, joint_names, period_ns)
+        plant.drive = drive_limits(values, plant.model, n, plant.joint_limits)
+        return plant
     model = MotorJointModel.from_parameters(values, 'motor', n)
     disturbances = DisturbanceSet(joint_names, values['disturbances'])
     if plant_type == 'pybullet_single_link':
@@ -85,6 +103,35 @@ def build_plant(values, joint_names, period_ns):
         plant_class = PyBulletSingleLinkPlant
     else:
         plant_class = AnalyticJointPlant
-    return plant_class(model, disturbances, initial_state(values, n), period_ns,
-                       substeps=values['substeps'],
-                       inertia=per_joint(values['motor.Mt'], 'motor.Mt', n))
+    plant = plant_class(model, disturbances, initial_state(values, n), period_ns,
+                        substeps=values['substeps'],
+                        inertia=per_joint(values['motor.Mt'], 'motor.Mt', n))
+    plant.drive = drive_limits(values, model, n)
+    return plant
+
+
+def drive_limits(values, model, joint_count, position_limits=None):
+    """The plant's DriveLimits from the command_limit parameters and the motor model.
+
+    Parameters
+    ----------
+    values : dict
+        Validated arm_sim parameters.
+    model : absmc_common.motor_model.MotorJointModel
+        The plant's motors (their resistance gives the default current bound).
+    joint_count : int
+        Number of joints n.
+    position_limits : tuple of two arrays of shape (n,), optional
+        The joints' (lower, upper) position limits in rad, where the plant has them.
+
+    Raises
+    ------
+    absmc_common.parameters.ParameterError
+        For a per-joint array of the wrong length.
+    """
+    n = joint_count
+    limit = per_joint(values['command_limit'], 'command_limit', n)
+    current = per_joint(values['current_limit'], 'current_limit', n)
+    resistance = model.r_over_l * model.inductance
+    current = np.where(current > 0, current, CURRENT_BOUND_STALLS * limit / resistance)
+    return DriveLimits(limit, values['command_limit_action'], current, position_limits)

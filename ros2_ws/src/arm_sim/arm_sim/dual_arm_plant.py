@@ -101,7 +101,7 @@ from absmc_common.timing import ns_to_s
 from arm_sim import robot_model
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.errors import ArmSimError
-from arm_sim.plant import checked_command
+from arm_sim.plant import DriveLimited
 
 GRAVITY = 9.81                  # m/s², along -z
 MAX_JOINT_VELOCITY = 1e6        # rad/s: PyBullet's velocity clamp, raised so it never acts
@@ -520,7 +520,7 @@ def motor_parameter_values(posture=NOMINAL_POSTURE, urdf_path=None):
 
 
 # --- the plant ---------------------------------------------------------------------------
-class DualArmPlant(Closing):
+class DualArmPlant(DriveLimited, Closing):
     """The dual-arm humanoid: 14 DC-motor joints, multibody dynamics by PyBullet.
 
     Same interface as :class:`arm_sim.plant.AnalyticJointPlant`.
@@ -814,6 +814,11 @@ class DualArmPlant(Closing):
         return self.step_index * self.period_ns
 
     @property
+    def joint_limits(self):
+        """(lower, upper) joint position limits from the URDF, shape (14,) each, rad."""
+        return self._lower.copy(), self._upper.copy()
+
+    @property
     def state(self):
         """State at the current sample, read-only, shape (3, 14): q (rad), dq (rad/s), i (A).
 
@@ -959,8 +964,13 @@ class DualArmPlant(Closing):
         ArmSimError
             When the command has the wrong length or a non-finite value; the state is then
             left unchanged.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            The voltages applied (the command after the drive's limit).
         """
-        u = checked_command(command, self.joint_count)
+        u = self._drive_command(command)
         self._ensure_open()
         m = self.model
         h = self._h
@@ -1006,6 +1016,8 @@ class DualArmPlant(Closing):
         self._w = w
         self._w_previous = w_previous
         self._set_state(q, v, i)
+        self._drive_check()
+        return u
 
     # --- robot quantities ----------------------------------------------------------------
     def _posture(self, q):

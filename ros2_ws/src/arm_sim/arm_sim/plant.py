@@ -24,7 +24,109 @@ def checked_command(command, joint_count):
     return u
 
 
-class AnalyticJointPlant:
+LIMIT_ACTIONS = ('clamp', 'reject')
+
+
+class DriveLimits:
+    """The drive's command limit and the plant's physical range, per joint (ROS-free).
+
+    Parameters
+    ----------
+    command_limit : array_like, shape (n,)
+        Largest |voltage| the drive applies, in V (> 0).
+    action : {'clamp', 'reject'}
+        For a command beyond the limit: 'clamp' saturates each joint at +-command_limit, as
+        a drive does; 'reject' refuses the whole command and applies 0 V over the sample.
+    current_limit : array_like, shape (n,)
+        |current| in A above which the plant has left its physical range.
+    position_limits : tuple of two arrays of shape (n,), optional
+        (lower, upper) joint positions in rad beyond which (by more than POSITION_MARGIN)
+        the plant has left its physical range; None for joints without limits.
+
+    Attributes
+    ----------
+    limited_commands, out_of_range_samples : int
+        Commands beyond the limit, and samples whose state was out of range.
+    last_limited : ndarray or None
+        The last command beyond the limit, as sent.
+    first_out_of_range : str or None
+        What was out of range first, and at which sample.
+    """
+
+    POSITION_MARGIN = 0.1   # rad: PyBullet's limit constraints are soft, not a hard stop
+
+    def __init__(self, command_limit, action='clamp', current_limit=None,
+                 position_limits=None):
+        if action not in LIMIT_ACTIONS:
+            raise ArmSimError(f'command_limit_action {action!r}: expected one of '
+                              + ', '.join(LIMIT_ACTIONS))
+        self.command_limit = np.asarray(command_limit, dtype=float)
+        if not np.all(self.command_limit > 0):
+            raise ArmSimError(f'command_limit: expected positive voltages, got '
+                              f'{self.command_limit.tolist()}')
+        self.action = action
+        self.current_limit = (np.full(self.command_limit.shape, np.inf)
+                              if current_limit is None
+                              else np.asarray(current_limit, dtype=float))
+        self.position_limits = position_limits
+        self.limited_commands = 0
+        self.out_of_range_samples = 0
+        self.last_limited = None
+        self.first_out_of_range = None
+
+    def limit(self, u):
+        """The voltages (n,) applied for the checked command ``u`` (n,), in V."""
+        limit = self.command_limit
+        if np.all(np.abs(u) <= limit):
+            return u
+        self.limited_commands += 1
+        self.last_limited = u.copy()
+        if self.action == 'clamp':
+            return np.clip(u, -limit, limit)
+        return np.zeros_like(u)
+
+    def check(self, state, sample):
+        """Count ``state`` (3, n) of sample ``sample`` if it is out of range; True if not."""
+        q, _, i = state
+        reason = None
+        if not np.all(np.isfinite(state)):
+            reason = 'a non-finite state'
+        elif np.any(np.abs(i) > self.current_limit):
+            reason = (f'|current| {np.max(np.abs(i)):.6g} A above the bound '
+                      f'{self.current_limit.tolist()} A')
+        elif self.position_limits is not None:
+            lower, upper = self.position_limits
+            margin = self.POSITION_MARGIN
+            if np.any(q < lower - margin) or np.any(q > upper + margin):
+                reason = f'a joint beyond its position limits by more than {margin} rad'
+        if reason is None:
+            return True
+        self.out_of_range_samples += 1
+        if self.first_out_of_range is None:
+            self.first_out_of_range = f'{reason} at sample {sample}'
+        return False
+
+
+class DriveLimited:
+    """Mixin of the plants: ``step`` passes its command through ``drive`` (DriveLimits).
+
+    ``drive`` is None (no limit, no range check) unless set, as arm_sim.config.build_plant
+    does for every plant it builds.
+    """
+
+    drive = None
+
+    def _drive_command(self, command):
+        """The voltages to apply for ``command``: checked (checked_command), then limited."""
+        u = checked_command(command, self.joint_count)
+        return u if self.drive is None else self.drive.limit(u)
+
+    def _drive_check(self):
+        if self.drive is not None:
+            self.drive.check(self.state, self.step_index)
+
+
+class AnalyticJointPlant(DriveLimited):
     """n DC-motor joints of eq. (1) with injected disturbances.
 
     Parameters
@@ -115,8 +217,13 @@ class AnalyticJointPlant:
         ArmSimError
             When the command has the wrong length or a non-finite value; the state is then
             left unchanged.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            The voltages applied (the command after the drive's limit).
         """
-        u = checked_command(command, self.joint_count)
+        u = self._drive_command(command)
         h = self.period_ns * 1e-9 / self.substeps
         d2_stages, d3_stages = self._stage_disturbances(ns_to_s(self.time_ns), h)
         m = self.model
@@ -148,3 +255,5 @@ class AnalyticJointPlant:
             state[0, j], state[1, j], state[2, j] = q, dq, i
         self.state = state
         self.step_index += 1
+        self._drive_check()
+        return u

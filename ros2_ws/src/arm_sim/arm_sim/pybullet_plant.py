@@ -60,7 +60,7 @@ import pybullet
 from absmc_common.resources import Closing
 from absmc_common.timing import ns_to_s
 from arm_sim.errors import ArmSimError
-from arm_sim.plant import checked_command
+from arm_sim.plant import DriveLimited
 
 GRAVITY = 9.81           # m/s², along -z
 LINK_MASS = 0.36         # kg, per link
@@ -166,7 +166,7 @@ def single_link_urdf(joint_names, inertia, gravity_coefficient, link_mass=LINK_M
     return '\n'.join(lines) + '\n'
 
 
-class PyBulletSingleLinkPlant(Closing):
+class PyBulletSingleLinkPlant(DriveLimited, Closing):
     """n DC-motor joints of eq. (1), mechanics by PyBullet, with injected disturbances.
 
     Same interface as :class:`arm_sim.plant.AnalyticJointPlant`.
@@ -364,8 +364,13 @@ class PyBulletSingleLinkPlant(Closing):
         ArmSimError
             When the command has the wrong length or a non-finite value; the state is then
             left unchanged.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            The voltages applied (the command after the drive's limit).
         """
-        u = checked_command(command, self.joint_count)
+        u = self._drive_command(command)
         if self._client is None:
             raise ArmSimError('the PyBullet plant is closed')
         # The sub-step loop works on Python floats, one per joint: for the few joints of
@@ -419,3 +424,5 @@ class PyBulletSingleLinkPlant(Closing):
         self._w = w
         self._w_previous = np.array(w_previous)
         self._set_state(q, v, i)
+        self._drive_check()
+        return u
