@@ -55,6 +55,7 @@ def test_running_plant_rejects_bad_commands(tmp_path):
     from std_msgs.msg import Float64MultiArray
 
     from absmc_common import graph
+    from absmc_common.cdr import CommandEncoder
     from absmc_common.ros_messages import GRAPH_QOS
     from arm_sim.arm_sim_node import ArmSimNode
 
@@ -65,7 +66,8 @@ def test_running_plant_rejects_bad_commands(tmp_path):
     created = []
     try:
         arm = ArmSimNode(context=context)
-        sender = rclpy.create_node('bad_commander', context=context)
+        # The plant waits for the controller's command publisher, and applies stamped commands.
+        sender = rclpy.create_node(graph.NODE_CONTROLLER, context=context)
         created = [arm, sender]
         publisher = sender.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS, GRAPH_QOS)
         executor = EventsExecutor(context=context)
@@ -87,7 +89,7 @@ def test_running_plant_rejects_bad_commands(tmp_path):
         assert spin_until(lambda: arm.rejected_commands == len(bad))
         assert arm.plant.step_index == 0, 'a rejected command must not advance the plant'
         np.testing.assert_array_equal(arm.plant.state, state_before)
-        publisher.publish(Float64MultiArray(data=[0.5]))
+        publisher.publish(CommandEncoder(1).encode(0, [0.5]))
         assert spin_until(lambda: arm.plant.step_index == 1)
         np.testing.assert_array_equal(arm.applied, [0.5])
         assert arm.rejected_commands == len(bad)
@@ -108,6 +110,7 @@ def test_realtime_watchdog_applies_zero_volts_and_releases(tmp_path):
     from std_msgs.msg import Float64MultiArray
 
     from absmc_common import graph
+    from absmc_common.cdr import CommandEncoder
     from absmc_common.ros_messages import GRAPH_QOS
     from arm_sim.arm_sim_node import ArmSimNode
 
@@ -122,12 +125,15 @@ def test_realtime_watchdog_applies_zero_volts_and_releases(tmp_path):
     created = []
     try:
         arm = ArmSimNode(context=context)
-        sender = rclpy.create_node('commander', context=context)
+        # The plant waits for the controller's command publisher, and applies stamped commands.
+        sender = rclpy.create_node(graph.NODE_CONTROLLER, context=context)
         created = [arm, sender]
         publisher = sender.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS, GRAPH_QOS)
         executor = EventsExecutor(context=context)
         executor.add_node(arm)
         executor.add_node(sender)
+
+        encoder = CommandEncoder(1)
 
         def spin_until(condition, what, command=None, timeout=20.0):
             # Conditions, not durations: a slow or loaded machine steps fewer samples per s.
@@ -135,7 +141,7 @@ def test_realtime_watchdog_applies_zero_volts_and_releases(tmp_path):
             while not condition():
                 assert time.monotonic() < deadline, f'{what} within {timeout} s'
                 if command is not None:
-                    publisher.publish(Float64MultiArray(data=[command]))
+                    publisher.publish(encoder.encode(arm.plant.step_index, [command]))
                 executor.spin_once(timeout_sec=0.002)
 
         spin_until(lambda: arm.plant.step_index > 50, 'the realtime plant steps', 0.25)

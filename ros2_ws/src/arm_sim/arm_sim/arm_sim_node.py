@@ -4,6 +4,17 @@ Lockstep (default): sample k+1 is published only once a valid u_k has arrived, s
 is deterministic and equals the offline runner. Realtime: a 1 kHz wall-clock timer steps the
 plant with the latest valid command; a watchdog applies zero voltage when commands stop.
 
+Start-up: sample 0 is published once the graph is connected (the /joint_states subscribers,
+the controller's command publisher, every input of the controller, observer and trajectory
+nodes published, every subscriber of arm_sim's topics matched); realtime mode then holds
+sample 0 until the controller's command for it has arrived (startup_timeout bounds both).
+
+Commands carry the sample they answer (absmc_common.graph.command_label): a valid command
+without that stamp (another publisher's) is refused as a stray, counted and logged; in
+lockstep, a command for another sample than the current one means that the pairing of
+commands and samples is lost, and the run fails (exit code 4). Counters: the plant status
+topic (graph.TOPIC_PLANT_STATUS), recorded with the run.
+
 Usage::
 
     ros2 run arm_sim arm_sim_node --ros-args --params-file SCENARIO.yaml
@@ -21,7 +32,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from absmc_common import graph
-from absmc_common.cdr import ClockEncoder, JointStateEncoder, MultiArrayDecoder
+from absmc_common.cdr import ClockEncoder, CommandDecoder, JointStateEncoder
 from absmc_common.cdr import MultiArrayEncoder, PoseStampedEncoder, WrenchStampedEncoder
 from absmc_common.errors import AbsmcError
 from absmc_common.ros_messages import GRAPH_QOS
@@ -54,6 +65,13 @@ class ArmSimNode(Node):
         self.applied = np.zeros(self.joint_count)
         self._evaluation_pending = False
         self.rejected_commands = 0
+        self.stray_commands = 0
+        self._stray_publishers = set()
+        self.pairing_error = None
+        self._watchdog_samples = 0
+        self._watchdog_from_start = False
+        self._reported = {'limited': 0, 'out_of_range': 0}
+        self._startup_timeout = values['startup_timeout']
         self._startup_deadline = time.monotonic() + values['startup_timeout']
         self._wait_for_subscribers = values['wait_for_subscribers']
 
@@ -72,9 +90,15 @@ class ArmSimNode(Node):
         self._motor_encoder = MultiArrayEncoder((('quantity', 2), ('joint', n)))
         self._truth_encoder = MultiArrayEncoder((('channel', 2), ('joint', n)))
         self._motor_values = np.zeros((2, n))
-        self._command_decoder = MultiArrayDecoder()
-        self.create_subscription(Float64MultiArray, graph.TOPIC_COMMANDS, self._on_command,
-                                 GRAPH_QOS, raw=True)
+        self._command_decoder = CommandDecoder(n)
+        self._command_sub = self.create_subscription(
+            Float64MultiArray, graph.TOPIC_COMMANDS, self._on_command, GRAPH_QOS, raw=True)
+        self._status_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_PLANT_STATUS,
+                                                 GRAPH_QOS)
+        self._status_encoder = MultiArrayEncoder(
+            (('statistic', len(graph.PLANT_STATUS_LABELS)),))
+        self._stats_period_steps = max(1, int(values['statistics_period'] * 1e9
+                                              / self.period_ns))
         # Dual arm: each end effector's pose in its arm's base frame and each wrist's wrench
         # in its sensor frame, {side: (publisher, encoder)}; empty for the other plants.
         self._ee_pose_pubs = {}
@@ -92,6 +116,7 @@ class ArmSimNode(Node):
 
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._started = False
+        self._clock_started = False
         self._start_timer = self.create_timer(0.01, self._try_start, clock=self._steady)
         if self.mode == 'realtime':
             self._latest = None
@@ -103,7 +128,7 @@ class ArmSimNode(Node):
             # Constant time and memory per sample, quantiles to 1 us (loop_statistics).
             self._latencies = LatencyHistogram(resolution_ns=1000)
             self._in_time_count = 0
-            self._watchdog_samples = 0
+            self._commands_since_start = 0
             self._periods_missed = 0
             self._last_tick_ns = None
             self._age_max_ns = 0
@@ -111,32 +136,81 @@ class ArmSimNode(Node):
                                                     10)
             self._stats_encoder = MultiArrayEncoder(
                 (('statistic', len(LOOP_STATISTICS_LABELS)),))
-            self._stats_period_steps = max(1, int(values['statistics_period'] * 1e9
-                                                  / self.period_ns))
         self.get_logger().info(
             f'{self.mode} plant of {n} joints, Ts = {self.period_ns * 1e-9} s, '
             f'duration {duration} s')
 
     # --- start-up ----------------------------------------------------------------------
+    def _graph_waiting(self):
+        """What the start still waits for (one line), or None once the graph is connected."""
+        count = self._joint_pub.get_subscription_count()
+        if count < self._wait_for_subscribers:
+            return (f'only {count} of {self._wait_for_subscribers} /joint_states subscribers '
+                    'appeared')
+        if not any(info.node_name == graph.NODE_CONTROLLER
+                   for info in self.get_publishers_info_by_topic(graph.TOPIC_COMMANDS)):
+            return f'no {graph.NODE_CONTROLLER} publisher on {graph.TOPIC_COMMANDS} appeared'
+        if self._command_sub.get_publisher_count() < 1:
+            return f'the {graph.TOPIC_COMMANDS} publisher did not match'
+        for publisher in (self._clock_pub, self._joint_pub, self._motor_pub, self._truth_pub):
+            known = len(self.get_subscriptions_info_by_topic(publisher.topic_name))
+            if publisher.get_subscription_count() < known:
+                return (f'{publisher.get_subscription_count()} of the {known} subscribers of '
+                        f'{publisher.topic_name} matched')
+        # The other nodes: each of their inputs has a publisher (the controller's /reference
+        # from the trajectory, for example), or they would miss the first samples.
+        nodes = dict(self.get_node_names_and_namespaces())
+        for name in (graph.NODE_CONTROLLER, graph.NODE_OBSERVER, graph.NODE_TRAJECTORY):
+            if name not in nodes:
+                continue
+            try:
+                topics = self.get_subscriber_names_and_types_by_node(name, nodes[name])
+            except Exception:  # the node left the graph between the two queries
+                return f'{name} is not in the graph'
+            for topic, _ in topics:
+                if topic != '/parameter_events' and not self.count_publishers(topic):
+                    return f'{name} subscribes to {topic}, which has no publisher yet'
+        return None
+
     def _try_start(self):
-        if self._started:
+        if self._clock_started or self.finished.done():
             return
-        if self._joint_pub.get_subscription_count() < self._wait_for_subscribers:
+        if self._started:
+            # Realtime: sample 0 is out, its command is awaited (_on_command starts the clock).
             if time.monotonic() > self._startup_deadline:
-                self.get_logger().error(
-                    f'only {self._joint_pub.get_subscription_count()} of '
-                    f'{self._wait_for_subscribers} /joint_states subscribers appeared in time')
-                self.finished.set_result(3)
+                self._fail_start(f'no command for sample 0 from {graph.NODE_CONTROLLER} '
+                                 f'within startup_timeout ({self._startup_timeout} s)')
+            return
+        waiting = self._graph_waiting()
+        if waiting is not None:
+            if time.monotonic() > self._startup_deadline:
+                self._fail_start(f'{waiting} within startup_timeout '
+                                 f'({self._startup_timeout} s)')
             return
         self._started = True
         self._run_start_ns = time.monotonic_ns()
-        self._start_timer.cancel()
         self.get_logger().info('graph connected, starting at sample 0')
         self._publish_sample()
         if self.mode == 'realtime':
             self._published_ns = time.monotonic_ns()
-            self._tick_timer = self.create_timer(self.period_ns * 1e-9, self._on_tick,
-                                                 clock=self._steady)
+        else:
+            self._clock_started = True
+            self._start_timer.cancel()
+
+    def _fail_start(self, reason):
+        self.get_logger().error(f'start-up failed: {reason}')
+        self._start_timer.cancel()
+        self.finished.set_result(3)
+
+    def _start_clock(self):
+        """Realtime: the command for sample 0 is in; the wall-clock loop starts."""
+        self._clock_started = True
+        self._start_timer.cancel()
+        self._run_start_ns = time.monotonic_ns()
+        self.get_logger().info(f'first command from {graph.NODE_CONTROLLER} received; '
+                               'realtime loop started')
+        self._tick_timer = self.create_timer(self.period_ns * 1e-9, self._on_tick,
+                                             clock=self._steady)
 
     # --- the sample ----------------------------------------------------------------------
     def _publish_sample(self):
@@ -177,50 +251,136 @@ class ArmSimNode(Node):
                 publisher.publish(encoder.encode(t_ns, wrench.force, wrench.torque))
 
     def _advance(self, command):
-        self.plant.step(command)
-        self.applied = command
+        self.applied = self.plant.step(command)
+        drive = self.plant.drive
+        if drive is not None:
+            self._report_drive(drive)
         if self.total_steps is not None and self.plant.step_index >= self.total_steps:
             wall = (time.monotonic_ns() - self._run_start_ns) * 1e-9
             simulated = self.plant.time_ns * 1e-9
+            status = self.plant_status(complete=True)
+            self._publish_status(status)
             self.get_logger().info(
                 f'run complete: {self.plant.step_index} samples, {simulated:.3f} s simulated '
                 f'in {wall:.3f} s wall (real-time factor {simulated / wall:.3f}), '
-                f'{self.rejected_commands} commands rejected')
+                f'{self.rejected_commands} commands rejected, '
+                f'{status["limited_commands"]:.0f} limited, {self.stray_commands} stray, '
+                f'{status["out_of_range_samples"]:.0f} samples out of the physical range')
             if not self.finished.done():
                 self.finished.set_result(0)
             return False
+        if self.plant.step_index % self._stats_period_steps == 0:
+            self._publish_status(self.plant_status())
         self._publish_sample()
         return True
 
+    def _report_drive(self, drive):
+        """Log (throttled) the commands the drive limited and the samples out of range."""
+        reported = self._reported
+        if drive.limited_commands > reported['limited']:
+            reported['limited'] = drive.limited_commands
+            action = ('clamped' if drive.action == 'clamp' else 'refused, 0 V applied')
+            self.get_logger().warning(
+                f'command {drive.last_limited.tolist()} V beyond command_limit '
+                f'{drive.command_limit.tolist()} V: {action} '
+                f'({drive.limited_commands} so far)', throttle_duration_sec=1.0)
+        if drive.out_of_range_samples > reported['out_of_range']:
+            reported['out_of_range'] = drive.out_of_range_samples
+            self.get_logger().error(
+                f'the plant left its physical range: {drive.first_out_of_range} '
+                f'({drive.out_of_range_samples} samples so far)', throttle_duration_sec=1.0)
+
+    def plant_status(self, complete=False):
+        """The plant's counters since the start, keyed by graph.PLANT_STATUS_LABELS."""
+        drive = self.plant.drive
+        return {
+            'samples': float(self.plant.step_index),
+            'rejected_commands': float(self.rejected_commands),
+            'limited_commands': float(drive.limited_commands if drive else 0),
+            'stray_commands': float(self.stray_commands),
+            'watchdog_samples': float(self._watchdog_samples),
+            'out_of_range_samples': float(drive.out_of_range_samples if drive else 0),
+            'watchdog_from_start': float(self._watchdog_from_start),
+            'complete': float(complete),
+        }
+
+    def _publish_status(self, status):
+        self._status_pub.publish(
+            self._status_encoder.encode([status[k] for k in graph.PLANT_STATUS_LABELS]))
+
     def _validated(self, raw):
+        """(sample, command) of a valid command message, else None (counted and logged)."""
         try:
-            command = self._command_decoder.decode_shaped(raw, (self.joint_count,))
+            sample, command = self._command_decoder.decode_command(raw)
         except AbsmcError as error:
             reason = str(error)
         else:
             if np.isfinite(command).all():
-                return command.astype(float)
+                return sample, command.astype(float)
             reason = f'non-finite value in {command.tolist()}'
         self.rejected_commands += 1
         self.get_logger().warning(f'command rejected ({reason}); not applied',
                                   throttle_duration_sec=1.0)
         return None
 
+    def _refuse_stray(self, command, why):
+        """Count and log (once per publisher seen) a command that is not the controller's."""
+        self.stray_commands += 1
+        others = sorted({info.node_name for info in
+                         self.get_publishers_info_by_topic(graph.TOPIC_COMMANDS)}
+                        - {graph.NODE_CONTROLLER})
+        new = [name for name in others if name not in self._stray_publishers]
+        self._stray_publishers.update(others)
+        if new or self.stray_commands == 1:
+            self.get_logger().error(
+                f'stray command {command.tolist()} refused at sample {self.plant.step_index} '
+                f'({why}); publishers on {graph.TOPIC_COMMANDS} other than '
+                f'{graph.NODE_CONTROLLER}: {", ".join(others) or "none left"}')
+
     def _on_command(self, message):
-        command = self._validated(message)
-        if command is None or self.finished.done() or not self._started:
+        validated = self._validated(message)
+        if validated is None or self.finished.done() or not self._started:
+            return
+        sample, command = validated
+        k = self.plant.step_index
+        if sample is None:
+            self._refuse_stray(command, f'no sample stamp, not from {graph.NODE_CONTROLLER}')
             return
         if self.mode == 'lockstep':
+            if sample != k:
+                self._lose_pairing(sample)
+                return
             self._publish_evaluation()
             self._advance(command)
+            return
+        if sample > k:
+            self._refuse_stray(command, f'stamped for sample {sample}, not yet published')
             return
         now = time.monotonic_ns()
         self._latest = command
         self._latest_ns = now
-        if not self._answered:
+        if not self._clock_started:
+            if sample == 0:
+                self._answered = True
+                self._latencies.add(now - self._published_ns)
+                self._publish_evaluation()
+                self._start_clock()
+            return
+        self._commands_since_start += 1
+        if sample == k and not self._answered:
             self._answered = True
             self._latencies.add(now - self._published_ns)
             self._publish_evaluation()
+
+    def _lose_pairing(self, sample):
+        """Lockstep: a command for another sample; the run cannot stay paired, it fails."""
+        k = self.plant.step_index
+        what = 'a duplicated or late command' if sample < k else 'a command was lost'
+        self.pairing_error = (f'lockstep pairing lost at sample {k}: the command received '
+                              f'answers sample {sample} ({what}); the run is stopped')
+        self.get_logger().error(self.pairing_error)
+        self._publish_status(self.plant_status())
+        self.finished.set_result(4)
 
     # --- realtime ------------------------------------------------------------------------
     def _on_tick(self):
@@ -240,10 +400,17 @@ class ArmSimNode(Node):
             self._in_time_count += self._answered
             self._age_max_ns = max(self._age_max_ns, now - self._latest_ns)
         else:
-            if not self._watchdog_active and self._latest is not None:
-                self.get_logger().warning(
-                    'no valid command for longer than command_timeout: applying 0 V')
-            self._watchdog_active = self._latest is not None
+            if not self._watchdog_active:
+                if self._commands_since_start == 0:
+                    # The controller answered sample 0 and never again: say so, loudly.
+                    self._watchdog_from_start = True
+                    self.get_logger().error(
+                        f'no command from {graph.NODE_CONTROLLER} after the one for sample 0:'
+                        ' the watchdog holds 0 V from the start of the run')
+                else:
+                    self.get_logger().warning(
+                        'no valid command for longer than command_timeout: applying 0 V')
+            self._watchdog_active = True
             self._watchdog_samples += 1
             command = np.zeros(self.joint_count)
         self._answered = False
