@@ -28,6 +28,14 @@ messages as /joint_states, except for at most ``max_tail`` samples at the end of
 run stopped mid-sample); all topics are then cut to the shortest. A larger difference is an
 error (a lost message or a realtime run, where nodes may skip samples): never a silent
 misalignment. Log times are not used for alignment.
+
+The command of sample k is the voltage the plant applied over [t_k, t_k+1], which it
+reports bit for bit in row 1 of /motor_states at sample k+1 (the last sample's, never
+applied, is the newest recorded command). Recorded commands the plant rejects (another
+length than one value per joint, a non-finite value, undecodable: a stray publisher's) are
+left out with a warning, and a stray command cannot shift the others. In a realtime run
+(alignment by log time) /joint_states and /motor_states must agree but for a run cut inside
+its last sample (trimmed, with a warning); an error after a warning carries the warning.
 """
 
 import dataclasses
@@ -553,33 +561,85 @@ class BagData:
         return topic in self.series
 
 
-def _read_file(mcap_path, wanted, accumulators, topics, counts):
-    """Stream one MCAP file; return the read error (or None when it ended cleanly)."""
-    with open(mcap_path, 'rb') as stream:
-        reader = NonSeekingReader(stream, record_size_limit=1 << 32)
-        iterator = reader.iter_messages(topics=wanted, log_time_order=False)
-        while True:
-            try:
-                schema, channel, message = next(iterator)
-            except StopIteration:
-                return None
-            except _READ_ERRORS as error:
-                reason = str(error) or type(error).__name__
-                return f'{reason} near byte {stream.tell()}'
-            series = accumulators.get(channel.topic)
-            if series is None:
-                msgtype = schema.name if schema is not None else ''
-                if channel.message_encoding != 'cdr':
-                    raise AnalysisError(f'{channel.topic}: message encoding '
-                                        f'{channel.message_encoding!r} is not cdr')
-                _register_schema(schema, channel.topic)
-                decoder = _DECODERS.get(msgtype, _GenericSeries)
-                if channel.topic in RAGGED_TOPICS and decoder is _MultiArraySeries:
-                    decoder = _CommandSeries
-                series = decoder(channel.topic, msgtype, counts.get(channel.topic, 1024))
-                accumulators[channel.topic] = series
-                topics[channel.topic] = msgtype
-            series.add(message.log_time, message.data)
+class MessageStream:
+    """A bag's messages in file order, ending at the first damage (one linear pass).
+
+    Iterating yields ``(schema, channel, message)`` (mcap records) of every MCAP file in
+    turn. A file that is truncated or corrupt ends the stream where it stops making sense:
+    :attr:`complete` is then False and :meth:`warning` says what was read (the reader of
+    :func:`read_bag` and of the player, so both say the same).
+
+    Parameters
+    ----------
+    source : BagSource
+    topics : sequence of str, optional
+        Topics to yield (default: all).
+
+    Attributes
+    ----------
+    complete : bool
+        False once a file ended early or was corrupt.
+    failure : str or None
+        The read error and where it happened.
+    failed_file : Path or None
+    read : int
+        Messages yielded so far.
+    """
+
+    def __init__(self, source, topics=None):
+        self.source = source
+        self.topics = None if topics is None else list(topics)
+        self.complete = True
+        self.failure = None
+        self.failed_file = None
+        self.read = 0
+
+    def __iter__(self):
+        for mcap_path in self.source.mcap_paths:
+            with open(mcap_path, 'rb') as stream:
+                reader = NonSeekingReader(stream, validate_crcs=True,
+                                          record_size_limit=1 << 32)
+                iterator = reader.iter_messages(topics=self.topics, log_time_order=False)
+                while True:
+                    try:
+                        record = next(iterator)
+                    except StopIteration:
+                        break
+                    except _READ_ERRORS as error:
+                        reason = str(error).splitlines()[0] if str(error) else ''
+                        self.complete = False
+                        self.failure = f'{reason or type(error).__name__} near byte ' \
+                            f'{stream.tell()}'
+                        self.failed_file = mcap_path
+                        return
+                    self.read += 1
+                    yield record
+
+    def warning(self, what='messages', used='using'):
+        """The text of the warning for an incomplete stream (None when complete)."""
+        if self.complete:
+            return None
+        return (f'bag {str(self.source.path)!r}: {self.failed_file.name} is truncated or '
+                f'corrupt ({self.failure}); {used} the {self.read} {what} read before it')
+
+
+def _read_messages(stream, accumulators, topics, counts):
+    """Decode a MessageStream into the topics' accumulators."""
+    for schema, channel, message in stream:
+        series = accumulators.get(channel.topic)
+        if series is None:
+            msgtype = schema.name if schema is not None else ''
+            if channel.message_encoding != 'cdr':
+                raise AnalysisError(f'{channel.topic}: message encoding '
+                                    f'{channel.message_encoding!r} is not cdr')
+            _register_schema(schema, channel.topic)
+            decoder = _DECODERS.get(msgtype, _GenericSeries)
+            if channel.topic in RAGGED_TOPICS and decoder is _MultiArraySeries:
+                decoder = _CommandSeries
+            series = decoder(channel.topic, msgtype, counts.get(channel.topic, 1024))
+            accumulators[channel.topic] = series
+            topics[channel.topic] = msgtype
+        series.add(message.log_time, message.data)
 
 
 def read_bag(path, topics=None, required=()):
@@ -615,15 +675,11 @@ def read_bag(path, topics=None, required=()):
     wanted = None if topics is None else list(dict.fromkeys(list(topics) + list(required)))
     accumulators = {}
     found = {}
-    complete = True
-    for mcap_path in source.mcap_paths:
-        failure = _read_file(mcap_path, wanted, accumulators, found, source.message_counts)
-        if failure is not None:
-            complete = False
-            read = sum(len(s.log_time.values) for s in accumulators.values())
-            _warn(warning_list, f'bag {str(source.path)!r}: {mcap_path.name} is truncated or '
-                  f'corrupt ({failure}); using the {read} messages read before it')
-            break
+    stream = MessageStream(source, wanted)
+    _read_messages(stream, accumulators, found, source.message_counts)
+    complete = stream.complete
+    if not complete:
+        _warn(warning_list, stream.warning())
     series = {topic: acc.result() for topic, acc in accumulators.items()}
     if not series:
         what = 'no messages' if wanted is None else 'no messages on ' + ', '.join(wanted)

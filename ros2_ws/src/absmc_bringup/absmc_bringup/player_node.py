@@ -31,6 +31,13 @@ the CDR bytes recorded (rclpy publishers accept serialized bytes), so nothing is
 again at the end (the log-time base restarts). The node finishes after the last message
 (exit code 0); SIGINT or SIGTERM stops it cleanly; a bad bag or option is one line
 ``player: error: ...`` with exit code 2.
+
+A damaged bag is read as ``report`` reads it (:class:`absmc_analysis.bag_reader.
+MessageStream`): a file cut or corrupt after some messages plays the messages before the
+damage, then prints ``player: warning: ...`` with the messages played (and the count
+metadata.yaml lists, when there is one) and exits 0, as report analyses such a bag with a
+warning; a bag of which not one message can be read is an error (exit code 2). So a
+partial playback is never silent.
 """
 
 import argparse
@@ -103,20 +110,15 @@ def _channels(path):
     return result
 
 
-def _scan_channels(path):
-    """The channels of an MCAP file without a summary (a recorder killed): a full pass."""
-    from mcap.reader import NonSeekingReader
+def _scan_channels(source):
+    """The channels of a bag without a summary (a recorder killed): a full pass."""
+    from absmc_analysis.bag_reader import MessageStream
     result = {}
-    with open(path, 'rb') as stream:
-        reader = NonSeekingReader(stream, record_size_limit=1 << 32)
-        try:
-            for schema, channel, _ in reader.iter_messages(log_time_order=False):
-                if channel.topic not in result:
-                    result[channel.topic] = (schema.name if schema else '',
-                                             channel.metadata.get('offered_qos_profiles', ''),
-                                             channel.message_encoding)
-        except Exception:  # a truncated file ends the scan; what was read stays
-            pass
+    for schema, channel, _ in MessageStream(source):   # ends at the damage, if any
+        if channel.topic not in result:
+            result[channel.topic] = (schema.name if schema else '',
+                                     channel.metadata.get('offered_qos_profiles', ''),
+                                     channel.message_encoding)
     return result
 
 
@@ -147,7 +149,7 @@ class RecordedBag:
         for mcap_path in self.source.mcap_paths:
             channels = _channels(mcap_path)
             if channels is None:
-                channels = _scan_channels(mcap_path)
+                channels = _scan_channels(self.source)
             for topic, value in channels.items():
                 found.setdefault(topic, value)
         if not found:
@@ -163,26 +165,47 @@ class RecordedBag:
             found = {t: found[t] for t in dict.fromkeys(topics)}
         self.topics = {topic: RecordedTopic(topic, msgtype, _parse_offered(offered))
                        for topic, (msgtype, offered, _) in found.items()}
+        self.stream = None
 
     def messages(self):
         """Yield (topic, log time in ns, CDR bytes) of the selected topics, in file order.
 
-        A truncated file ends the stream at the damage (what was read is played).
+        A truncated or corrupt file ends the stream at the damage (what was read is
+        played); :meth:`account` then says so. Read by bag_reader's
+        :class:`~absmc_analysis.bag_reader.MessageStream`, as report reads a bag.
         """
-        from mcap.reader import NonSeekingReader
-        wanted = list(self.topics)
-        for mcap_path in self.source.mcap_paths:
-            with open(mcap_path, 'rb') as stream:
-                reader = NonSeekingReader(stream, record_size_limit=1 << 32)
-                iterator = reader.iter_messages(topics=wanted, log_time_order=False)
-                while True:
-                    try:
-                        _, channel, message = next(iterator)
-                    except StopIteration:
-                        break
-                    except Exception:  # truncated or corrupt: play what came before
-                        return
-                    yield channel.topic, message.log_time, bytes(message.data)
+        from absmc_analysis.bag_reader import MessageStream
+        self.stream = MessageStream(self.source, list(self.topics))
+        for _, channel, message in self.stream:
+            yield channel.topic, message.log_time, bytes(message.data)
+
+    def expected(self):
+        """Messages of the selected topics that metadata.yaml lists, or None without it."""
+        counts = self.source.message_counts
+        if not counts:
+            return None
+        return sum(counts.get(topic, 0) for topic in self.topics)
+
+    def account(self):
+        """(error, warning) about the last pass over the messages, each a line or None.
+
+        error: not one message could be read. warning: the bag ended early or was corrupt
+        (what was read was played), or fewer messages were read than metadata.yaml lists.
+        """
+        stream = self.stream
+        if stream is None:
+            return None, None
+        expected = self.expected()
+        of = '' if expected is None else f' of the {expected} that metadata.yaml lists'
+        if not stream.complete:
+            if stream.read == 0:
+                return (f'bag {str(self.path)!r} is unreadable: {stream.failed_file.name} '
+                        f'({stream.failure}); no message could be read'), None
+            return None, stream.warning('messages' + of, 'played')
+        if expected is not None and stream.read != expected:
+            return None, (f'bag {str(self.path)!r}: read {stream.read} messages, '
+                          f'metadata.yaml lists {expected}')
+        return None, None
 
 
 def _code(policy):
@@ -416,6 +439,12 @@ def main(args=None):
             code = node.finished.result() or 0
             if node.failed:
                 print(f'{PROG}: error: {node.failed}', file=sys.stderr)
+            error, warning = node.bag.account()
+            if error:
+                print(f'{PROG}: error: {error}', file=sys.stderr)
+                code = 2
+            elif warning:
+                print(f'{PROG}: warning: {warning}', file=sys.stderr)
             total = sum(node.published.values())
             jumps = (f' ({node.rebased} jumps in the log times started new timelines)'
                      if node.rebased else '')
