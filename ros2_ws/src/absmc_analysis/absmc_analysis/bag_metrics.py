@@ -12,6 +12,66 @@ from absmc_analysis.errors import AnalysisError
 from absmc_analysis.freshness import command_freshness
 from absmc_analysis.metrics import ARM_METRIC_UNITS, compute_metrics, format_summary
 from absmc_analysis.metrics import METRIC_UNITS
+from absmc_common.graph import PLANT_STATUS_LABELS, TOPIC_PLANT_STATUS
+
+
+def plant_status_document(status):
+    """The ``plant_status`` and ``physical_range`` entries of a metrics document.
+
+    Parameters
+    ----------
+    status : dict or None
+        The plant's counters keyed by absmc_common.graph.PLANT_STATUS_LABELS (None: not
+        known, an older bag).
+
+    Returns
+    -------
+    dict
+        ``plant_status`` (the counters, or None) and ``physical_range``: ``ok`` (no sample
+        out of the plant's physical range: a non-finite state, a current above its bound,
+        a joint beyond its limits), ``out_of_range_samples`` and ``limited_commands``
+        (commands beyond the drive's command limit), or None when the status is unknown.
+    """
+    if status is None:
+        return {'plant_status': None, 'physical_range': None}
+    out = int(status['out_of_range_samples'])
+    return {'plant_status': dict(status),
+            'physical_range': {'ok': out == 0, 'out_of_range_samples': out,
+                               'limited_commands': int(status['limited_commands'])}}
+
+
+def plant_status_warnings(document):
+    """One line per plant anomaly of a metrics document (out of range, limited, strays)."""
+    status, physical = document.get('plant_status'), document.get('physical_range')
+    if status is None:
+        return []
+    lines = []
+    if not physical['ok']:
+        lines.append(f'the plant left its physical range in {physical["out_of_range_samples"]}'
+                     ' samples: the results are not those of a physical drive')
+    counts = (('limited_commands', 'commands beyond the command limit (limited)'),
+              ('stray_commands', 'stray commands refused (another publisher)'),
+              ('rejected_commands', 'malformed commands rejected'))
+    for key, text in counts:
+        if status.get(key):
+            lines.append(f'{text}: {status[key]:g}')
+    if status.get('watchdog_from_start'):
+        lines.append('the watchdog held 0 V from the start of the run')
+    if not status.get('complete'):
+        lines.append('the plant status of the end of the run was not recorded: its counters '
+                     f'cover {status["samples"]:g} samples')
+    return lines
+
+
+def recorded_plant_status(data):
+    """The last plant status of a read bag (BagData) as a dict, or None when it has none."""
+    if TOPIC_PLANT_STATUS not in data:
+        return None
+    values = data[TOPIC_PLANT_STATUS].fields['data']
+    values = values.reshape(values.shape[0], -1)
+    if values.shape[0] == 0 or values.shape[1] != len(PLANT_STATUS_LABELS):
+        return None
+    return dict(zip(PLANT_STATUS_LABELS, (float(v) for v in values[-1])))
 
 
 def controller_uses_observer(controller):
@@ -65,8 +125,10 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         max_abs_u, rms_u, ndo_rms_error_d2, ndo_rms_error_d3, ndo_rel_rms_d2,
         ndo_rel_rms_d3}}), plus ``samples`` (aligned samples read), ``command_freshness``
         (:func:`absmc_analysis.freshness.command_freshness`, or None when the bag cannot
-        tell), ``bag_warnings`` and ``commands_left_out`` (recorded commands the plant
-        rejected: wrong length, non-finite or undecodable).
+        tell), ``bag_warnings``, ``commands_left_out`` (recorded commands the plant
+        rejected: wrong length, non-finite or undecodable), and ``plant_status`` and
+        ``physical_range`` (:func:`plant_status_document`, from the last message of
+        absmc_common.graph.TOPIC_PLANT_STATUS; None, with a bag warning, when not recorded).
 
     Raises
     ------
@@ -74,8 +136,8 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         For an unreadable bag, a missing topic, misaligned topics or a window with fewer
         than two samples.
     """
-    data = read_bag(bag_path, TRACE_REQUIRED_TOPICS + TRACE_OPTIONAL_TOPICS,
-                    required=TRACE_REQUIRED_TOPICS)
+    data = read_bag(bag_path, tuple(TRACE_REQUIRED_TOPICS) + tuple(TRACE_OPTIONAL_TOPICS)
+                    + (TOPIC_PLANT_STATUS,), required=TRACE_REQUIRED_TOPICS)
     trace = read_trace(bag_path, scenario_name, controller, max_tail=max_tail, data=data)
     if uses_observer is None:
         uses_observer = controller_uses_observer(controller)
@@ -101,6 +163,10 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         # Recorded commands the plant rejected (wrong length, non-finite): not evaluated.
         'commands_left_out': int(getattr(data, 'rejected_commands', 0)),
     }
+    # The plant's counters (rejected, limited, stray commands; samples out of range).
+    document.update(plant_status_document(recorded_plant_status(data)))
+    if document['plant_status'] is None:
+        document['bag_warnings'].append(f'no plant status recorded ({TOPIC_PLANT_STATUS})')
     # Dual-arm runs whose bag has the end-effector topics: per-arm metrics, as offline.
     if 'per_arm' in metrics:
         document['per_arm_units'] = ARM_METRIC_UNITS
@@ -176,7 +242,7 @@ def _main(argv):
     except AbsmcError as error:
         print(f'bag_metrics: error: {error}', file=sys.stderr)
         return 2
-    for text in document['bag_warnings']:
+    for text in document['bag_warnings'] + plant_status_warnings(document):
         print(f'bag_metrics: warning: {text}', file=sys.stderr)
     if args.out:
         out = Path(args.out)

@@ -27,10 +27,12 @@ import sys
 
 import numpy as np
 
+from absmc_analysis.bag_metrics import plant_status_document, plant_status_warnings
 from absmc_analysis.metrics import ARM_METRIC_UNITS, ARM_SIDES, BOX_METRIC_UNITS
 from absmc_analysis.metrics import compute_metrics, format_summary, METRIC_UNITS, Trace
 from absmc_bringup.errors import BringupError
 from absmc_bringup.scenario import close_cores, Scenario
+from absmc_common import graph
 from absmc_common.errors import AbsmcError
 from absmc_common.timing import ns_to_s
 from absmc_controller.controllers import CONTROLLER_TYPES
@@ -93,15 +95,27 @@ def run(scenario, controller_type=None):
         estimate[k] = d_hat
         diagnostics[k] = controller.diagnostics
         recorder.record(k, t)
-        plant.step(u)
-        applied = u
-    return Trace(time=time, joint_names=list(names), position=state[:, 0],
-                 velocity=state[:, 1], current=state[:, 2], reference=reference,
-                 command=command, true_disturbance=truth,
-                 estimated_disturbance=estimate if controller.uses_observer else None,
-                 diagnostics=diagnostics, diagnostic_labels=labels, scenario=scenario.name,
-                 controller=controller_type or scenario.controller_type,
-                 **recorder.arrays())
+        applied = plant.step(u)     # after the drive's command limit, as arm_sim applies it
+    trace = Trace(time=time, joint_names=list(names), position=state[:, 0],
+                  velocity=state[:, 1], current=state[:, 2], reference=reference,
+                  command=command, true_disturbance=truth,
+                  estimated_disturbance=estimate if controller.uses_observer else None,
+                  diagnostics=diagnostics, diagnostic_labels=labels, scenario=scenario.name,
+                  controller=controller_type or scenario.controller_type,
+                  **recorder.arrays())
+    # The plant's counters, as arm_sim publishes them (no strays or watchdog offline).
+    trace.plant_status = offline_plant_status(plant)
+    return trace
+
+
+def offline_plant_status(plant):
+    """The plant status of a finished offline run, keyed by graph.PLANT_STATUS_LABELS."""
+    drive = plant.drive
+    status = dict.fromkeys(graph.PLANT_STATUS_LABELS, 0.0)
+    status.update(samples=float(plant.step_index), complete=1.0,
+                  limited_commands=float(drive.limited_commands if drive else 0),
+                  out_of_range_samples=float(drive.out_of_range_samples if drive else 0))
+    return status
 
 
 def available_memory():
@@ -229,6 +243,9 @@ def metrics_document(trace, scenario, source):
     if 'box' in document:
         result['box_units'] = BOX_METRIC_UNITS
         result['box'] = document['box']
+    # The same keys as bag_metrics: plant_status and physical_range (None for a trace
+    # loaded from a file, which has no plant status).
+    result.update(plant_status_document(getattr(trace, 'plant_status', None)))
     return result
 
 
@@ -259,6 +276,8 @@ def main(argv=None):
     except AbsmcError as error:
         print(f'offline: error: {error}', file=sys.stderr)
         return 2
+    for text in plant_status_warnings(document):
+        print(f'offline: warning: {text}', file=sys.stderr)
     print(format_summary(document))
     print(f'offline: wrote {Path(args.out) / "metrics.json"} and {Path(args.out) / "trace.npz"}')
     return 0
