@@ -79,6 +79,8 @@ MALFORMED = [
 ]
 REALTIME_BAND = (0.5, 2.0)  # rad: the largest plausible rms and max error of a realtime run
 TIMEOUT_MARGIN = 90.0  # s a run may take beyond its simulated duration
+PLANT_ANOMALIES = ('rejected_commands', 'limited_commands', 'stray_commands',
+                   'out_of_range_samples', 'watchdog_from_start')
 REASON_WORDS = ('error', 'interrupted', 'warning', 'refus', 'invalid', 'expected')
 
 
@@ -202,9 +204,9 @@ def metrics_flags(metrics):
              if 'a realtime run' not in str(w)]  # said of every realtime bag
     flags += [str(w) for w in metrics.get('warnings', [])]
     status = metrics.get('plant_status') or {}
-    for key, value in (status.items() if isinstance(status, dict) else []):
-        if isinstance(value, (int, float)) and value and key not in ('samples', 'applied'):
-            flags.append(f'plant_status.{key} = {value}')
+    for key in PLANT_ANOMALIES:  # 'samples', 'complete', 'watchdog_samples' are not
+        if isinstance(status, dict) and status.get(key):
+            flags.append(f'plant_status.{key} = {status[key]:g}')
     if metrics.get('commands_left_out'):
         flags.append(f'commands_left_out = {metrics["commands_left_out"]}')
     return flags
@@ -317,6 +319,8 @@ class Suite:
         orphans = marked_processes(marker)
         kill_marked(marker)
         self.current = None
+        (out.parent / 'run_experiment.out').write_text(
+            f'exit {process.returncode}\n--- stdout\n{stdout}--- stderr\n{stderr}')
         return dict(code=process.returncode, stdout=stdout, stderr=stderr, hung=hung,
                     orphans=orphans, injected=injected, marker=marker)
 

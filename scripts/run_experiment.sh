@@ -160,13 +160,25 @@ fail() {
 }
 
 trap 'echo "run_experiment: interrupted" >&2; stop_all; exit 130' INT TERM
+# A Ctrl-C that the foreground command handled (exit 130 from its KeyboardInterrupt) is not
+# passed on to this script's trap by bash: the command's exit code says it.
+interrupted_in() {  # expected-code actual-code
+  if [ "$2" = "$1" ]; then
+    echo "run_experiment: interrupted" >&2
+    stop_all
+    exit 130
+  fi
+}
 
 # arm_sim waits for the observer and the controller (and the recorder) before sample 0.
 subscribers=$((2 + record))
 prepare_args=(--scenario "$scenario" --out "$out" --wait-for-subscribers "$subscribers")
 [ -n "$controller" ] && prepare_args+=(--controller "$controller")
 [ -n "$mode" ] && prepare_args+=(--mode "$mode")
-if ! info=$(ros2 run absmc_bringup prepare "${prepare_args[@]}"); then
+code=0
+info=$(ros2 run absmc_bringup prepare "${prepare_args[@]}") || code=$?
+interrupted_in 130 "$code"
+if [ "$code" != 0 ]; then
   exit 2
 fi
 value() { printf '%s\n' "$info" | sed -n "s/^$1=//p"; }
@@ -241,9 +253,11 @@ if [ "$record" = 1 ]; then
   stop_all
 fi
 if [ "$record" = 1 ] || [ "${record_in_container:-0}" = 1 ]; then
+  code=0
   ros2 run absmc_analysis bag_metrics "$out/bag" --scenario "$scenario" \
-    ${controller:+--controller "$controller"} --out "$out/metrics.json" \
-    || fail "metrics from the bag failed"
+    ${controller:+--controller "$controller"} --out "$out/metrics.json" || code=$?
+  interrupted_in 130 "$code"
+  [ "$code" = 0 ] || fail "metrics from the bag failed"
   echo "run_experiment: bag $out/bag, metrics $out/metrics.json"
 else
   stop_all

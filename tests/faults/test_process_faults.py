@@ -104,10 +104,20 @@ def test_a_killed_ros2_run_does_not_leave_its_node_running(tmp_path):
 
 def test_ctrl_c_during_the_metrics_step_is_an_interruption_without_traceback(tmp_path):
     scenario = fault_suite.short_scenario(tmp_path / 'paper_sim_4s.yaml', 4.0)
-    process, marker = _start(tmp_path / 'run', scenario)
-    _wait_for(lambda: process.poll() is not None or any(
-        'bag_metrics' in command for _, command in fault_suite.marked_processes(marker)),
-        'the metrics step')
+    out = tmp_path / 'run'
+    process, marker = _start(out, scenario)
+
+    def reading_the_bag():
+        # bag_metrics is in its main, past its imports: it has the bag open
+        for pid, command in fault_suite.marked_processes(marker):
+            if 'lib/absmc_analysis/bag_metrics' in command:
+                try:
+                    return any(os.readlink(fd).startswith(str(out / 'bag'))
+                               for fd in Path(f'/proc/{pid}/fd').iterdir())
+                except OSError:
+                    pass
+        return process.poll() is not None
+    _wait_for(reading_the_bag, 'the metrics step', TIMEOUT)
     assert process.poll() is None, 'the run ended before its metrics step'
     os.killpg(process.pid, signal.SIGINT)  # a terminal's Ctrl-C
     code, err, left = _finish(process, marker)
