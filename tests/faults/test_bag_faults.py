@@ -116,12 +116,43 @@ def test_stray_rejected_commands_do_not_poison_the_metrics(stray_run):
     assert document['commands_left_out'] == 3, document['bag_warnings']
     assert any('3 commands the plant rejected (wrong length / non-finite) were left out' in
                text for text in document['bag_warnings']), document['bag_warnings']
+    freshness = document['command_freshness']
+    assert freshness is not None and freshness['fresh'] == freshness['samples'], freshness
     # The evaluation is the ideal run's: sample for sample what the offline runner computes.
     trace = read_trace(out / 'bag')
     reference = offline.run(Scenario.load(str(scenario)))
     assert trace.time.size == reference.time.size
     np.testing.assert_allclose(trace.command, reference.command, rtol=0, atol=1e-9)
     np.testing.assert_allclose(trace.position, reference.position, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize('at', [0, 25])
+def test_a_rejected_command_in_a_bag_is_left_out_with_a_warning(tmp_path, at):
+    # As found: a 0-element command among the controller's (first, or message 25), and a
+    # non-finite one; the evaluation is the bag's without them.
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from synthetic_bags import labelled, STORE
+    run = synthetic_run(50)
+    clean = write_bag(tmp_path / 'clean', run)
+    with Writer(tmp_path / 'bag', version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        connections = {topic: writer.add_connection(topic, msgtype, typestore=STORE)
+                       for topic, msgtype in TOPICS.items()}
+        for i in range(50):
+            for topic, message in sample_messages(run, i).items():
+                if topic not in connections:
+                    continue
+                if topic == graph.TOPIC_COMMANDS and i == at:
+                    for stray in (labelled((), []), labelled((('joint', 2),), [np.nan, 1.0])):
+                        writer.write(connections[topic], int(run['stamp_ns'][i]),
+                                     STORE.serialize_cdr(stray, TOPICS[topic]))
+                writer.write(connections[topic], int(run['stamp_ns'][i]),
+                             STORE.serialize_cdr(message, TOPICS[topic]))
+    # Before the fix: '... commands message 25: 0 values, the earlier messages have 2'.
+    with pytest.warns(UserWarning, match='2 commands the plant rejected'):
+        trace = read_trace(tmp_path / 'bag')
+    expected = read_trace(clean)
+    np.testing.assert_array_equal(trace.command, expected.command)
+    np.testing.assert_array_equal(trace.command, run['command'])
 
 
 def _interrupt_while_reading(command, bag_file, timeout=60.0):
@@ -230,9 +261,11 @@ def test_report_of_a_realtime_bag_cut_between_joint_and_motor_states(tmp_path):
 
 
 def test_kill_9_of_the_plant_leaves_a_bag_that_report_reads(tmp_path):
+    # Lockstep: a realtime run on a loaded machine may lose messages mid-run (refused,
+    # rightly); the realtime alignment of a cut is tested on synthetic bags above.
     scenario = _short_scenario(tmp_path, 8.0)
     out = tmp_path / 'run'
-    process = _start_run(out, scenario, '--mode', 'realtime')
+    process = _start_run(out, scenario)
     probe = Probe()
     try:
         probe.wait_for_clock(2.0, process)
@@ -253,6 +286,17 @@ def test_kill_9_of_the_plant_leaves_a_bag_that_report_reads(tmp_path):
     assert 'lost messages' not in result.stderr, result.stderr
     document = json.loads((tmp_path / 'r' / 'metrics.json').read_text())
     assert document['window'][1] > 1.5
+    # Killed mid-sample, the bag's topics may end one sample apart: trimmed, with a warning.
+    counts = {topic: entry for topic, entry in _counts(out / 'bag').items()
+              if topic in PER_SAMPLE[1:]}
+    if len(set(counts.values())) > 1:
+        assert 'cut to' in result.stderr, (counts, result.stderr)
+
+
+def _counts(bag):
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    return {entry['topic_metadata']['name']: entry['message_count']
+            for entry in info['topics_with_message_count']}
 
 
 # --- defect 9: the player on damaged bags --------------------------------------------------

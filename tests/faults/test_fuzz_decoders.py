@@ -21,9 +21,9 @@ from absmc_analysis import report
 from absmc_analysis.bag_reader import read_bag, read_trace
 from absmc_analysis.errors import AnalysisError
 from absmc_bringup.bag_writer import BagRecording
-from absmc_common.cdr import (ClockDecoder, ClockEncoder, JointStateDecoder,
-                              JointStateEncoder, MultiArrayDecoder, MultiArrayEncoder,
-                              PoseStampedEncoder, WrenchStampedEncoder)
+from absmc_common.cdr import (ClockDecoder, ClockEncoder, CommandDecoder, CommandEncoder,
+                              JointStateDecoder, JointStateEncoder, MultiArrayDecoder,
+                              MultiArrayEncoder, PoseStampedEncoder, WrenchStampedEncoder)
 from absmc_common.errors import AbsmcError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -43,6 +43,7 @@ VALID = {
     'jointstate': [_JOINTS.encode(123_456_789, [1.0, 2.0], [3.0, 4.0], [5.0, 6.0]),
                    JointStateEncoder([]).encode(5, [], [], [])],
     'clock': [ClockEncoder().encode(1_500_000_000)],
+    'command': [CommandEncoder(2).encode(41, [0.5, -0.5])],
 }
 # Pose and wrench messages go to the generic decoder (rosbags) in the bag reader; as CDR
 # they must not crash the typed decoders either.
@@ -53,14 +54,17 @@ OTHER = [PoseStampedEncoder('left_base').encode(7, [1.0, 2.0, 3.0], [0.0, 0.0, 0
 def _decoders(primed=None):
     """Each decode function; primed with a valid message, so the cached fast path is used."""
     multi, joints, clock = MultiArrayDecoder(), JointStateDecoder(), ClockDecoder()
+    command = CommandDecoder(2)
     if primed:
         multi.decode(VALID['multiarray'][0])
         joints.decode(VALID['jointstate'][0])
+        command.decode_command(VALID['command'][0])
     return {
         'multiarray': multi.decode,
         'multiarray_shaped': lambda raw: multi.decode_shaped(raw, (2, 3)),
         'jointstate': joints.decode,
         'clock': clock.decode,
+        'command': command.decode_command,
     }
 
 

@@ -349,21 +349,25 @@ class _CommandSeries(_MultiArraySeries):
             if decoded != dims or not np.array_equal(np.asarray(message.data), values,
                                                      equal_nan=True):
                 raise self.error('the fast decoder disagrees with rosbags')
-            group = (dims, _Growing((values.size,), np.float64, self.capacity), _Scalars())
+            group = (dims, _Growing((values.size,), np.float64, self.capacity), _Scalars(),
+                     [])
             self._groups[values.size] = group
         group[1].append(values)
         group[2].append(log_time)
+        # The controller stamps each command with its sample (graph.command_label).
+        group[3].append(bool(dims) and graph.command_sample(dims[0][0]) is not None)
         self.log_time.append(log_time)
 
     def finish(self, series):
         series.undecodable = self._undecodable
-        series.ragged = {length: (rows.array(), times.array(), list(dims))
-                         for length, (dims, rows, times) in self._groups.items()}
+        series.ragged = {length: (rows.array(), times.array(), list(dims),
+                                  np.array(stamped, dtype=bool))
+                         for length, (dims, rows, times, stamped) in self._groups.items()}
         if not self._groups:
             series.fields['data'] = np.empty((0, 0))
             return
         length = max(self._groups, key=lambda size: len(self._groups[size][2].values))
-        data, log_times, dims = series.ragged[length]
+        data, log_times, dims, _ = series.ragged[length]
         shape = tuple(size for _, size in dims)
         if shape and int(np.prod(shape)) == length:
             data = data.reshape((data.shape[0],) + shape)
@@ -512,8 +516,9 @@ class TopicSeries:
         Decoded messages of types without an array decoder.
     ragged : dict or None
         For :data:`RAGGED_TOPICS`: message length -> (data (K_l, length), log times (K_l,)
-        ns, layout dims) of the messages of that length; ``fields['data']`` and
-        ``log_time_ns`` are those of the most frequent length.
+        ns, layout dims, stamped (K_l,) bool: the label names a sample, as the controller's
+        do) of the messages of that length; ``fields['data']`` and ``log_time_ns`` are those
+        of the most frequent length.
     undecodable : int
         For :data:`RAGGED_TOPICS`: messages that are not a Float64MultiArray (left out).
     """
@@ -693,8 +698,9 @@ def read_bag(path, topics=None, required=()):
     if complete and source.message_counts:
         for topic, data in series.items():
             expected = source.message_counts.get(topic)
-            if expected is not None and expected != len(data):
-                _warn(warning_list, f'bag {str(source.path)!r}: {topic} has {len(data)} '
+            read = len(accumulators[topic].log_time.values)     # with any set aside
+            if expected is not None and expected != read:
+                _warn(warning_list, f'bag {str(source.path)!r}: {topic} has {read} '
                       f'messages, metadata.yaml says {expected}')
     return BagData(source, series, found, complete, warning_list)
 
@@ -714,15 +720,20 @@ def _per_sample(data, topic, shape, what):
     return flat.reshape((rows,) + tuple(shape))
 
 
-def _accepted_commands(data, n):
+def accepted_commands(data, n):
     """The recorded commands the plant accepts: n finite values each (arm_sim's check).
+
+    When the controller stamps its commands with their sample (graph.command_label), an
+    unstamped one is another publisher's, which the plant refuses: left out too.
 
     Returns
     -------
     tuple
-        (values (K, n) V, log times (K,) ns, how many recorded commands were left out).
+        (values (K, n) V, log times (K,) ns, how many recorded commands were left out as
+        malformed (wrong length, non-finite, undecodable), how many as strays).
     """
     series = data[TOPIC_COMMANDS]
+    strays = 0
     if series.ragged is None:
         values, log_times, rejected = (_per_sample(data, TOPIC_COMMANDS, (n,), 'joint'),
                                        series.log_time_ns, 0)
@@ -734,14 +745,23 @@ def _accepted_commands(data, n):
                 + ', '.join(f'{length} ({len(groups[length][0])} messages)'
                             for length in sorted(groups)) + f', {series.undecodable} '
                 'undecodable')
-        values, log_times, _ = groups[n]
-        rejected = series.undecodable + sum(len(rows) for length, (rows, _, _) in
+        values, log_times, _, stamped = groups[n]
+        rejected = series.undecodable + sum(len(group[0]) for length, group in
                                             groups.items() if length != n)
     finite = np.isfinite(values).all(axis=1)
     if not finite.all():
         rejected += int(values.shape[0] - np.count_nonzero(finite))
         values, log_times = values[finite], log_times[finite]
-    return values, log_times, rejected
+        if series.ragged is not None:
+            stamped = stamped[finite]
+    # The plant checks the values first, then the stamp.
+    if series.ragged is not None and stamped.any() and not stamped.all():
+        strays = int(stamped.size - np.count_nonzero(stamped))
+        values, log_times = values[stamped], log_times[stamped]
+    if values.shape[0] == 0:
+        raise AnalysisError(f'{TOPIC_COMMANDS}: no command the plant accepts ({n} finite '
+                            f'values); {rejected} malformed, {strays} stray')
+    return values, log_times, rejected, strays
 
 
 def with_warnings(error, warning_list):
@@ -882,11 +902,14 @@ def _read_trace(path, scenario, controller, max_tail, data, alignment):
 
     # A command from another publisher, of a length or with values the plant rejects, was
     # never applied: left out (issue 13, defect 1). What was applied is /motor_states row 1.
-    commands, command_log_ns, rejected = _accepted_commands(data, n)
+    commands, command_log_ns, rejected, strays = accepted_commands(data, n)
     if rejected:
         _warn(data.warnings, f'bag {str(data.source.path)!r}: {rejected} commands the plant '
               'rejected (wrong length / non-finite) were left out')
-    data.rejected_commands = rejected
+    if strays:
+        _warn(data.warnings, f'bag {str(data.source.path)!r}: {strays} stray commands (no '
+              "sample stamp: another publisher's, refused by the plant) were left out")
+    data.rejected_commands = rejected + strays
     arrays[TOPIC_COMMANDS] = commands
     log_times = {topic: data[topic].log_time_ns for topic in arrays}
     log_times[TOPIC_COMMANDS] = command_log_ns

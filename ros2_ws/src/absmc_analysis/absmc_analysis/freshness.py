@@ -67,7 +67,9 @@ def command_freshness(data):
                             f'and {motors.shape[0]} for {samples} samples')
     samples = min(samples, reference.shape[0])
     position, reference = position[:samples], reference[:samples]
-    commands = data[TOPIC_COMMANDS].fields['data'].reshape(-1, n)
+    # The controller's commands: those the plant accepts (a stray's have no diagnostics).
+    from absmc_analysis.bag_reader import accepted_commands
+    commands = accepted_commands(data, n)[0]
     signal_rows = diagnostics.fields['data'].reshape(diagnostics.fields['data'].shape[0], -1,
                                                      n)[:, 0, :]
     if signal_rows.shape[0] != commands.shape[0]:
