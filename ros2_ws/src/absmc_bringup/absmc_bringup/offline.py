@@ -243,9 +243,11 @@ def metrics_document(trace, scenario, source):
     if 'box' in document:
         result['box_units'] = BOX_METRIC_UNITS
         result['box'] = document['box']
-    # The same keys as bag_metrics: plant_status and physical_range (None for a trace
-    # loaded from a file, which has no plant status).
-    result.update(plant_status_document(getattr(trace, 'plant_status', None)))
+    # The same keys as bag_metrics: plant_status and physical_range (left out for a trace
+    # loaded from a file, which has no plant status, as report's document of it).
+    status = getattr(trace, 'plant_status', None)
+    if status is not None:
+        result.update(plant_status_document(status))
     return result
 
 
