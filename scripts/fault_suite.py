@@ -289,7 +289,7 @@ class Suite:
         self.mounts = []
 
     # one run of the script, with an injection running beside it
-    def graph_run(self, out, scenario, mode, layout, duration, inject=None):
+    def graph_run(self, out, scenario, mode, layout, duration, inject=None, log=None):
         marker = uuid.uuid4().hex
         environment = {**self.environment, MARKER: marker}
         process = subprocess.Popen(
@@ -319,7 +319,7 @@ class Suite:
         orphans = marked_processes(marker)
         kill_marked(marker)
         self.current = None
-        (out.parent / 'run_experiment.out').write_text(
+        (log or out.with_name(out.name + '.out')).write_text(
             f'exit {process.returncode}\n--- stdout\n{stdout}--- stderr\n{stderr}')
         return dict(code=process.returncode, stdout=stdout, stderr=stderr, hung=hung,
                     orphans=orphans, injected=injected, marker=marker)
@@ -421,7 +421,8 @@ class Suite:
             self.mounts.append(out.parent)
             verdict.detail = '3 MiB tmpfs as --out'
         try:
-            result = self.graph_run(out, scenario, mode, layout, duration, inject)
+            result = self.graph_run(out, scenario, mode, layout, duration, inject,
+                                    work / 'run.out')
         finally:
             if fault == 'disk_full':
                 subprocess.run(['umount', '-l', str(out.parent)], capture_output=True)
