@@ -22,7 +22,7 @@ from absmc_bringup.errors import BringupError
 from absmc_common import graph
 from absmc_common.errors import AbsmcError
 from absmc_common.parameters import Param, ParameterError, read_parameter_file
-from absmc_common.parameters import to_parameter_file, validate
+from absmc_common.parameters import short_repr, to_parameter_file, validate
 from absmc_common.timing import period_to_ns
 import absmc_controller.controllers
 import arm_sim.config
@@ -155,20 +155,20 @@ class Scenario:
             for node, values in self.nodes.items():
                 if values[param.name] != expected:
                     raise BringupError(
-                        f'{where}{node}: {param.name} = {values[param.name]!r} differs from '
-                        f"{first}'s {expected!r}; every node must use the same value (set it "
-                        'once, under /**)')
+                        f'{where}{node}: {param.name} = {short_repr(values[param.name])} '
+                        f"differs from {first}'s {short_repr(expected)}; every node must use "
+                        'the same value (set it once, under /**)')
         names = self.joint_names
         if not names:
             raise BringupError(f'{where}joint_names is empty; expected at least one joint name')
         seen = set()
         for name in names:
             if not name or name.split() != [name]:
-                raise BringupError(f'{where}joint_names: {name!r} is not a joint name; '
+                raise BringupError(f'{where}joint_names: {short_repr(name)} is not a joint name; '
                                    'expected a non-empty name without spaces')
             if name in seen:
-                raise BringupError(f'{where}joint_names: {name!r} appears more than once; '
-                                   'expected each joint once')
+                raise BringupError(f'{where}joint_names: {short_repr(name)} appears more than '
+                                   'once; expected each joint once')
             seen.add(name)
 
     def _check_run_length(self, where):

@@ -11,6 +11,7 @@ holding ``ros__parameters``; nested maps become dotted names, as rcl does.
 
 from dataclasses import dataclass
 import math
+import reprlib
 
 import numpy as np
 import yaml
@@ -95,6 +96,18 @@ def _kind_of(value, name):
     raise ValueError(f'parameter {name}: cannot infer a kind from default {value!r}')
 
 
+# Values in error messages: a 2000-element array or a long string is shortened with '...'.
+_SHORT = reprlib.Repr()
+_SHORT.maxlist = _SHORT.maxtuple = _SHORT.maxdict = 8
+_SHORT.maxlevel = 3
+_SHORT.maxstring = _SHORT.maxother = 80
+
+
+def short_repr(value):
+    """repr() of a value for a one-line message, shortened when long."""
+    return _SHORT.repr(value)
+
+
 def _is_number(value):
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
         value, (bool, np.bool_))
@@ -110,7 +123,7 @@ def _coerce(param, value, where):
     expected = param.kind.replace('_', ' ')
     bad = ParameterError(
         f'{where}{param.name}: expected {"an" if expected[0] in "ai" else "a"} {expected}'
-        f'{" in " + param.unit if param.unit else ""}, got {value!r}')
+        f'{" in " + param.unit if param.unit else ""}, got {short_repr(value)}')
     kind = param.kind
     if kind == 'bool':
         if not isinstance(value, (bool, np.bool_)):
@@ -149,7 +162,7 @@ def _check_range(param, value, where):
         if isinstance(item, str):
             if param.choices and item not in param.choices:
                 raise ParameterError(
-                    f'{where}{param.name}: unknown value {item!r}; expected one of: '
+                    f'{where}{param.name}: unknown value {short_repr(item)}; expected one of: '
                     + ', '.join(param.choices))
             continue
         if isinstance(item, bool):
@@ -161,7 +174,8 @@ def _check_range(param, value, where):
         if not low <= item <= high:
             unit = f' {param.unit}' if param.unit else ''
             raise ParameterError(
-                f'{where}{param.name} = {value!r} is out of range [{low}, {high}]{unit}')
+                f'{where}{param.name} = {short_repr(value)} is out of range [{low}, {high}]'
+                f'{unit}')
 
 
 def validate(specs, values, where=''):
@@ -190,7 +204,7 @@ def validate(specs, values, where=''):
     unknown = sorted(set(values) - set(by_name))
     if unknown:
         raise ParameterError(
-            f'{where}unknown parameter {unknown[0]!r}; expected one of: '
+            f'{where}unknown parameter {short_repr(unknown[0])}; expected one of: '
             + ', '.join(sorted(by_name)))
     result = {}
     for name, param in by_name.items():
@@ -259,8 +273,8 @@ def read_parameter_file(path):
         if not isinstance(body, dict) or set(body) != {'ros__parameters'} \
                 or not isinstance(body['ros__parameters'], dict):
             raise ParameterError(
-                f'parameter file {str(path)!r}: section {node!r} must hold exactly one key, '
-                'ros__parameters, mapping parameter names to values')
+                f'parameter file {str(path)!r}: section {short_repr(node)} must hold exactly '
+                'one key, ros__parameters, mapping parameter names to values')
         name = node if node == '/**' else str(node).lstrip('/')
         sections[name] = flatten(body['ros__parameters'])
     return sections
