@@ -150,6 +150,11 @@ def test_prepare_accepts_a_huge_duration_the_graph_streams(tmp_path):
     result = ros2_run('prepare', '--scenario', str(path), '--out', str(tmp_path / 'run'))
     assert result.returncode == 0, result.stderr
     assert 'duration=1000000000.0' in result.stdout
+    # ... but the analysis reads the run back: said before the run starts, on one line.
+    warnings = [line for line in result.stderr.splitlines() if 'warning' in line]
+    assert len(warnings) == 1 and 'Traceback' not in result.stderr, result.stderr
+    assert 'is 1000000000000 samples; reading the run back' in warnings[0]
+    assert 'B are available' in warnings[0]
 
 
 @pytest.mark.parametrize('duration', [0.0, 0.001, -1.0, math.inf, 1.0e300])

@@ -63,10 +63,7 @@ def run(scenario, controller_type=None):
     cores = scenario.build_cores(controller_type)
     plant, observer, trajectory, controller = cores
     labels = list(controller.DIAGNOSTIC_LABELS)
-    shapes = {'time': (steps,), 'state': (steps, 3, n), 'reference': (steps, 4, n),
-              'command': (steps, n), 'truth': (steps, 2, n), 'estimate': (steps, 2, n),
-              'diagnostics': (steps, len(labels), n)}
-    cartesian = _CartesianRecorder.shapes(plant, trajectory, steps)
+    shapes, cartesian = trace_shapes(cores, steps, n)
     try:
         arrays = _allocate(scenario, steps, {**shapes, **cartesian})
     except BringupError:
@@ -136,9 +133,24 @@ def available_memory():
         return None
 
 
+def trace_shapes(cores, steps, joint_count):
+    """Shapes of a run's trace arrays: (joint arrays, Cartesian arrays), field -> shape."""
+    labels = cores.controller.DIAGNOSTIC_LABELS
+    n = joint_count
+    shapes = {'time': (steps,), 'state': (steps, 3, n), 'reference': (steps, 4, n),
+              'command': (steps, n), 'truth': (steps, 2, n), 'estimate': (steps, 2, n),
+              'diagnostics': (steps, len(labels), n)}
+    return shapes, _CartesianRecorder.shapes(cores.plant, cores.trajectory, steps)
+
+
+def trace_bytes(shapes):
+    """Bytes of float64 arrays of these shapes."""
+    return 8 * sum(math.prod(shape) for shape in shapes.values())
+
+
 def _allocate(scenario, steps, shapes):
     """Allocate the trace's float64 arrays, or refuse on one line if they cannot fit."""
-    needed = 8 * sum(math.prod(shape) for shape in shapes.values())
+    needed = trace_bytes(shapes)
     available = available_memory()
 
     def refusal(detail):

@@ -16,7 +16,8 @@ import argparse
 from pathlib import Path
 import sys
 
-from absmc_bringup.scenario import Scenario
+from absmc_bringup.offline import available_memory, trace_bytes, trace_shapes
+from absmc_bringup.scenario import close_cores, Scenario
 from absmc_common import graph
 from absmc_common.errors import AbsmcError
 from absmc_controller.controllers import CONTROLLER_TYPES
@@ -38,7 +39,18 @@ def prepare(scenario_name, out_dir, controller=None, mode=None, wait_for_subscri
     if wait_for_subscribers is not None:
         overrides[graph.NODE_ARM_SIM] = {'wait_for_subscribers': wait_for_subscribers}
     scenario = Scenario.load(scenario_name).with_overrides(overrides)
-    scenario.check_cores()
+    cores = scenario.build_cores()
+    try:
+        shapes, cartesian = trace_shapes(cores, scenario.samples, len(scenario.joint_names))
+    finally:
+        close_cores(cores)
+    # The graph streams, but bag_metrics and report read the whole run back.
+    needed = trace_bytes({**shapes, **cartesian})
+    available = available_memory()
+    if available is not None and needed > available:
+        print(f'prepare: warning: {scenario.path}: arm_sim: duration = {scenario.duration!r} s '
+              f'is {scenario.samples} samples; reading the run back from its bag needs about '
+              f'{needed} B, {available} B are available', file=sys.stderr)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     scenario.write_parameter_file(out / 'params.yaml')
