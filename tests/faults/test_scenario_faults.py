@@ -144,17 +144,15 @@ def test_offline_refuses_a_trace_that_cannot_fit_in_memory(tmp_path):
     assert 'are available' in line
 
 
-def test_prepare_accepts_a_huge_duration_the_graph_streams(tmp_path):
+def test_prepare_refuses_a_run_the_analysis_cannot_read_back(tmp_path):
+    # The graph streams, but bag_metrics reads the whole run back: refused before any node
+    # starts, rather than failing at the end of a run of years.
     path = write_scenario(tmp_path, lambda document: arm_sim(document).update(
         duration=1.0e9))
-    result = ros2_run('prepare', '--scenario', str(path), '--out', str(tmp_path / 'run'))
-    assert result.returncode == 0, result.stderr
-    assert 'duration=1000000000.0' in result.stdout
-    # ... but the analysis reads the run back: said before the run starts, on one line.
-    warnings = [line for line in result.stderr.splitlines() if 'warning' in line]
-    assert len(warnings) == 1 and 'Traceback' not in result.stderr, result.stderr
-    assert 'is 1000000000000 samples; reading the run back' in warnings[0]
-    assert 'B are available' in warnings[0]
+    line = error_line(ros2_run('prepare', '--scenario', str(path), '--out',
+                               str(tmp_path / 'run')), 'prepare')
+    assert 'duration = 1000000000.0 s is 1000000000000 samples' in line
+    assert 'reading the run back from its bag' in line and 'GiB) are available' in line
 
 
 @pytest.mark.parametrize('duration', [0.0, 0.001, -1.0, math.inf, 1.0e300])

@@ -4,7 +4,8 @@
 refused with one line before anything runs, and the run directory keeps the exact,
 complete parameters every node received (``params.yaml``). Besides the parameters it builds
 every core (plant, observer, trajectory, controller) as the nodes will, without stepping, so
-a bad disturbance term or a wrong array length is refused here with the node's reason::
+a bad disturbance term or a wrong array length is refused here with the node's reason, and
+so is a run too long for bag_metrics to read back in the memory available::
 
     ros2 run absmc_bringup prepare --scenario paper_sim --controller pid_rc \\
         --mode lockstep --out results/run1
@@ -16,6 +17,7 @@ import argparse
 from pathlib import Path
 import sys
 
+from absmc_bringup.errors import BringupError
 from absmc_bringup.offline import available_memory, trace_bytes, trace_shapes
 from absmc_bringup.scenario import close_cores, Scenario
 from absmc_common import graph
@@ -44,13 +46,16 @@ def prepare(scenario_name, out_dir, controller=None, mode=None, wait_for_subscri
         shapes, cartesian = trace_shapes(cores, scenario.samples, len(scenario.joint_names))
     finally:
         close_cores(cores)
-    # The graph streams, but bag_metrics and report read the whole run back.
+    # The graph streams, but bag_metrics and report read the whole run back: a run they
+    # cannot read is refused before it starts, not after hours.
     needed = trace_bytes({**shapes, **cartesian})
     available = available_memory()
     if available is not None and needed > available:
-        print(f'prepare: warning: {scenario.path}: arm_sim: duration = {scenario.duration!r} s '
-              f'is {scenario.samples} samples; reading the run back from its bag needs about '
-              f'{needed} B, {available} B are available', file=sys.stderr)
+        raise BringupError(
+            f'{scenario.path}: arm_sim: duration = {scenario.duration!r} s is '
+            f'{scenario.samples} samples; reading the run back from its bag (bag_metrics, '
+            f'report) needs about {needed} B ({needed / 2**30:.3g} GiB), {available} B '
+            f'({available / 2**30:.3g} GiB) are available')
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     scenario.write_parameter_file(out / 'params.yaml')
