@@ -11,11 +11,13 @@
 # exits non-zero with the reason. A node still running RUN_EXPERIMENT_STOP_TIMEOUT seconds
 # (default 10) after SIGINT has its stack printed to its log and is killed.
 # Results: DIR/bag (rosbag2, MCAP), DIR/metrics.json, DIR/params.yaml, DIR/logs/*.log.
+# Exit: 0 done; 1 a node or step failed; 2 bad input; 3 a run that is not valid (metrics
+# written, validity.ok false: out of physical range, watchdog held, cut); 130 interrupted.
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 usage() {
-  sed -n '2,13p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
 }
 
 scenario=''
@@ -257,6 +259,14 @@ if [ "$record" = 1 ] || [ "${record_in_container:-0}" = 1 ]; then
   ros2 run absmc_analysis bag_metrics "$out/bag" --scenario "$scenario" \
     ${controller:+--controller "$controller"} --out "$out/metrics.json" || code=$?
   interrupted_in 130 "$code"
+  if [ "$code" = 3 ]; then
+    # bag_metrics wrote the metrics, but the run does not evaluate the controller (the
+    # plant left its physical range, the watchdog held, the end was not recorded).
+    stop_all
+    echo "run_experiment: error: the run is not valid (reasons above); metrics" \
+      "$out/metrics.json have validity.ok false" >&2
+    exit 3
+  fi
   [ "$code" = 0 ] || fail "metrics from the bag failed"
   echo "run_experiment: bag $out/bag, metrics $out/metrics.json"
 else

@@ -170,3 +170,35 @@ def test_the_fault_suite_runs_and_judges(tmp_path):
     # seed 3: two stray NaN commands and a kill -9 of the recorder, all detected
     assert result.returncode == 0, result.stdout + result.stderr
     assert 'detected                              3' in result.stdout, result.stdout
+
+
+def test_a_realtime_run_held_by_the_watchdog_is_not_valid(tmp_path):
+    """The fault suite's silent wrong result: commands stop (here the controller is frozen
+    for 1.5 s of a 4 s realtime run), the watchdog holds 0 V for a third of the samples,
+    and the run used to exit 0 with metrics that looked like the controller's."""
+    import json
+
+    scenario = fault_suite.short_scenario(tmp_path / 'paper_sim_4s.yaml', 4.0)
+    out = tmp_path / 'run'
+    marker = uuid.uuid4().hex
+    env = {**subprocess_environment(), fault_suite.MARKER: marker}
+    process = subprocess.Popen(['bash', str(RUN), str(scenario), '--out', str(out),
+                                '--mode', 'realtime'],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env=env, start_new_session=True)
+
+    def controller():
+        return [pid for pid, command in fault_suite.marked_processes(marker)
+                if 'lib/absmc_controller/controller_node' in command]
+    log = out / 'logs' / 'arm_sim.log'
+    _wait_for(lambda: controller() and log.exists() and 'graph connected' in log.read_text(),
+              'the graph to start')
+    os.kill(controller()[0], signal.SIGSTOP)
+    time.sleep(1.5)
+    os.kill(controller()[0], signal.SIGCONT)
+    code, err, left = _finish(process, marker)
+    assert left == [], (left, err)
+    assert code == 3, err
+    assert 'the run is not valid' in err and 'watchdog held 0 V' in err, err
+    validity = json.loads((out / 'metrics.json').read_text())['validity']
+    assert validity['ok'] is False and 'watchdog' in validity['reasons'][0], validity

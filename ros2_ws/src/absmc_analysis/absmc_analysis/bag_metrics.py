@@ -30,14 +30,53 @@ def plant_status_document(status):
         ``plant_status`` (the counters, or None) and ``physical_range``: ``ok`` (no sample
         out of the plant's physical range: a non-finite state, a current above its bound,
         a joint beyond its limits), ``out_of_range_samples`` and ``limited_commands``
-        (commands beyond the drive's command limit), or None when the status is unknown.
+        (commands beyond the drive's command limit), or None when the status is unknown;
+        ``validity``: ``ok`` and ``reasons`` (one line each: why the metrics do not
+        describe the controller on a physical drive, see :func:`run_validity`), or None
+        when the status is unknown.
     """
     if status is None:
-        return {'plant_status': None, 'physical_range': None}
+        return {'plant_status': None, 'physical_range': None, 'validity': None}
     out = int(status['out_of_range_samples'])
+    reasons = run_validity(status)
     return {'plant_status': dict(status),
             'physical_range': {'ok': out == 0, 'out_of_range_samples': out,
-                               'limited_commands': int(status['limited_commands'])}}
+                               'limited_commands': int(status['limited_commands'])},
+            'validity': {'ok': not reasons, 'reasons': reasons}}
+
+
+# A realtime run whose watchdog held 0 V for more than this share of its samples evaluates
+# the watchdog, not the controller (a healthy run has none: command_timeout is 50 samples).
+MAX_WATCHDOG_SHARE = 0.01
+
+
+def run_validity(status):
+    """Why a run's metrics do not describe its controller on a physical drive.
+
+    Parameters
+    ----------
+    status : dict
+        The plant's counters keyed by absmc_common.graph.PLANT_STATUS_LABELS.
+
+    Returns
+    -------
+    list of str
+        Empty for a valid run; else one line per reason: samples out of the physical
+        range, the watchdog holding from the start or for more than MAX_WATCHDOG_SHARE of
+        the samples, a status that does not cover the end of the run.
+    """
+    reasons = []
+    samples = max(float(status['samples']), 1.0)
+    if status['out_of_range_samples']:
+        reasons.append(f'{status["out_of_range_samples"]:g} samples out of the physical range')
+    if status.get('watchdog_from_start'):
+        reasons.append('the watchdog held 0 V from the start (no command ever arrived)')
+    elif status['watchdog_samples'] > MAX_WATCHDOG_SHARE * samples:
+        reasons.append(f'the watchdog held 0 V in {status["watchdog_samples"]:g} of '
+                       f'{samples:g} samples (more than {MAX_WATCHDOG_SHARE:.0%})')
+    if not status.get('complete'):
+        reasons.append('the run was cut: the plant status of its end was not recorded')
+    return reasons
 
 
 def plant_status_warnings(document):
@@ -57,6 +96,9 @@ def plant_status_warnings(document):
             lines.append(f'{text}: {status[key]:g}')
     if status.get('watchdog_from_start'):
         lines.append('the watchdog held 0 V from the start of the run')
+    elif status.get('watchdog_samples'):
+        lines.append(f'the watchdog held 0 V in {status["watchdog_samples"]:g} samples '
+                     '(commands stopped for longer than command_timeout)')
     if not status.get('complete'):
         lines.append('the plant status of the end of the run was not recorded: its counters '
                      f'cover {status["samples"]:g} samples')
@@ -195,7 +237,8 @@ def _scenario_defaults(name_or_path):
 def main(argv=None):
     """``bag_metrics BAG [--scenario S] [--controller C] [--evaluation-start T] [--out F]``.
 
-    Exit code 0, 2 for an error (one line), 130 after Ctrl-C (one line, no traceback).
+    Exit code 0; 2 for an error (one line); 3 when the document says the run is not valid
+    (written all the same); 130 after Ctrl-C (one line, no traceback).
     """
     try:
         return _main(argv)
@@ -207,8 +250,6 @@ def main(argv=None):
 
 def _main(argv):
     import argparse
-    import json
-    from pathlib import Path
     import sys
     import warnings
 
@@ -245,15 +286,48 @@ def _main(argv):
     for text in document['bag_warnings'] + plant_status_warnings(document):
         print(f'bag_metrics: warning: {text}', file=sys.stderr)
     if args.out:
-        out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        with open(out, 'w', encoding='utf-8') as stream:
-            json.dump(document, stream, indent=2)
-            stream.write('\n')
+        try:
+            write_document(document, args.out)
+        except OSError as error:
+            print(f'bag_metrics: error: cannot write {args.out!r}: {error.strerror}',
+                  file=sys.stderr)
+            return 2
     print(format_summary(document))
     if args.out:
         print(f'bag_metrics: wrote {args.out}')
-    return 0
+    return invalid_run_code(document, 'bag_metrics')
+
+
+def write_document(document, path):
+    """Write a metrics document as JSON; a partial file is removed (OSError raised)."""
+    import json
+    from pathlib import Path
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with open(path, 'w', encoding='utf-8') as stream:
+            json.dump(document, stream, indent=2)
+            stream.write('\n')
+    except OSError:
+        path.unlink(missing_ok=True)   # no half-written metrics.json left to be read
+        raise
+
+
+# The exit code of a metrics tool whose document says the run is not valid.
+EXIT_INVALID_RUN = 3
+
+
+def invalid_run_code(document, tool):
+    """0, or EXIT_INVALID_RUN after one line on stderr when the run is not valid."""
+    import sys
+
+    validity = document.get('validity')
+    if validity is None or validity['ok']:
+        return 0
+    print(f'{tool}: error: the run is not valid: ' + '; '.join(validity['reasons'])
+          + ' (validity.ok is false in its metrics)', file=sys.stderr)
+    return EXIT_INVALID_RUN
 
 
 if __name__ == '__main__':
