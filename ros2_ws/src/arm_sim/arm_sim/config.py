@@ -24,8 +24,9 @@ CURRENT_BOUND_STALLS = 2.0
 PARAMETERS = (
     [
         Param('plant_type', 'analytic', 'plant model', choices=PLANT_TYPES),
+        # high: the largest ROS time stamp (int32 seconds).
         Param('duration', 20.0, 'simulated time of the run; 0 runs until stopped', 's',
-              low=0.0),
+              low=0.0, high=2147483647.0),
         Param('substeps', 4, 'integration steps per sample: RK4 steps (analytic) or physics '
               'steps (pybullet_single_link)', '', low=1, high=1000),
         Param('initial_position', [0.0], 'joint positions at t = 0, per joint', 'rad'),
@@ -85,6 +86,8 @@ def build_plant(values, joint_names, period_ns):
         For an unknown plant, a bad disturbance term or inconsistent arrays.
     """
     n = len(joint_names)
+    if n == 0:
+        raise ArmSimError('joint_names is empty; expected the name of every joint')
     plant_type = values['plant_type']
     if plant_type not in PLANT_TYPES:
         raise ArmSimError(f'unknown plant_type {plant_type!r}; expected one of: '
