@@ -19,7 +19,6 @@ Usage::
 """
 
 import argparse
-import json
 import math
 import os
 from pathlib import Path
@@ -27,7 +26,8 @@ import sys
 
 import numpy as np
 
-from absmc_analysis.bag_metrics import plant_status_document, plant_status_warnings
+from absmc_analysis.bag_metrics import invalid_run_code, plant_status_document
+from absmc_analysis.bag_metrics import plant_status_warnings, write_document
 from absmc_analysis.metrics import ARM_METRIC_UNITS, ARM_SIDES, BOX_METRIC_UNITS
 from absmc_analysis.metrics import compute_metrics, format_summary, METRIC_UNITS, Trace
 from absmc_bringup.errors import BringupError
@@ -269,9 +269,7 @@ def write_results(trace, scenario, out_dir, source='offline'):
     out.mkdir(parents=True, exist_ok=True)
     document = metrics_document(trace, scenario, source)
     trace.save(out / 'trace.npz')
-    with open(out / 'metrics.json', 'w', encoding='utf-8') as stream:
-        json.dump(document, stream, indent=2)
-        stream.write('\n')
+    write_document(document, out / 'metrics.json')
     return document
 
 
@@ -290,11 +288,18 @@ def main(argv=None):
     except AbsmcError as error:
         print(f'offline: error: {error}', file=sys.stderr)
         return 2
+    except OSError as error:
+        print(f'offline: error: cannot write into {args.out!r}: {error.strerror}',
+              file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print('offline: interrupted', file=sys.stderr)
+        return 130
     for text in plant_status_warnings(document):
         print(f'offline: warning: {text}', file=sys.stderr)
     print(format_summary(document))
     print(f'offline: wrote {Path(args.out) / "metrics.json"} and {Path(args.out) / "trace.npz"}')
-    return 0
+    return invalid_run_code(document, 'offline')
 
 
 if __name__ == '__main__':

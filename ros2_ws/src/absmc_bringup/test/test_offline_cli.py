@@ -178,3 +178,28 @@ def test_controller_override_without_observer(capsys, tmp_path):
     metrics = document['per_joint']['joint_1']
     assert metrics['ndo_rel_rms_d2'] is None and metrics['ndo_rel_rms_d3'] is None
     assert Trace.load(tmp_path / 'no_ndo' / 'trace.npz').estimated_disturbance is None
+
+
+def test_a_run_out_of_its_physical_range_writes_its_metrics_and_exits_3(capsys, tmp_path):
+    # A current bound of 0.1 A, which the paper's motor passes at once: the run is not one of
+    # a physical drive, and the exit code says so (metrics.json written, validity false).
+    def tight(document):
+        document['arm_sim']['ros__parameters']['current_limit'] = [0.1]
+    out_dir = tmp_path / 'results'
+    code, out, err = run_cli(capsys, '--scenario', str(write_scenario(tmp_path, tight)),
+                             '--out', str(out_dir))
+    assert code == 3, err
+    assert 'offline: error: the run is not valid: ' in err and 'Traceback' not in err
+    with open(out_dir / 'metrics.json', encoding='utf-8') as stream:
+        document = json.load(stream)
+    assert document['physical_range']['ok'] is False
+    assert document['validity']['ok'] is False
+
+
+def test_a_metrics_file_that_cannot_be_written_is_one_line(capsys, tmp_path):
+    out_dir = tmp_path / 'results'
+    out_dir.mkdir()
+    (out_dir / 'metrics.json').mkdir()       # a directory where the file must go
+    code, out, err = run_cli(capsys, '--scenario', str(write_scenario(tmp_path)),
+                             '--out', str(out_dir))
+    assert_one_line_error(code, out, err, 'cannot write into')
