@@ -51,14 +51,21 @@ def _short_scenario(directory, duration):
     return path
 
 
+_RUNS = [0]
+
+
 def _start_run(out, scenario, *arguments):
+    # A DDS domain per run: a probe of an earlier run, or its transient-local history,
+    # must not reach this one's recorder.
+    _RUNS[0] += 1
+    ENVIRONMENT['ROS_DOMAIN_ID'] = str(100 + (os.getpid() + 50 + 7 * _RUNS[0]) % 100)
     return subprocess.Popen(['bash', str(RUN), str(scenario), *arguments, '--out', str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             env=ENVIRONMENT)
 
 
 class Probe:
-    """A node in the run's DDS domain: follows /clock, publishes on the command topic."""
+    """A node in the last run's DDS domain: follows /clock, publishes on the command topic."""
 
     def __init__(self):
         self.context = rclpy.Context()
@@ -82,6 +89,7 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.05)
 
     def close(self):
+        self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
 
