@@ -480,7 +480,11 @@ def _register_schema(schema, topic):
     if schema.encoding != 'ros2msg':
         raise AnalysisError(f'{topic}: schema encoding {schema.encoding!r} of {schema.name} '
                             'is not supported (ros2msg only)')
-    text = schema.data.decode('utf-8')
+    try:
+        text = schema.data.decode('utf-8')
+    except UnicodeDecodeError as error:
+        raise AnalysisError(f'{topic}: the schema of {schema.name!r} is not UTF-8 text '
+                            f'({error.reason} at byte {error.start}): a damaged bag') from None
     types = {}
     sections = text.split('=' * 80 + '\n')
     try:
@@ -491,8 +495,9 @@ def _register_schema(schema, topic):
                 package, _, name = head[5:].strip().partition('/')
                 types.update(get_types_from_msg(body, f'{package}/msg/{name}'))
         store.register(types)
-    except Exception as error:  # rosbags raises its own parse errors
-        raise AnalysisError(f'{topic}: cannot parse the schema of {schema.name}: {error}') \
+    except Exception as error:  # rosbags raises its own parse errors, over several lines
+        first = str(error).splitlines()[0] if str(error) else type(error).__name__
+        raise AnalysisError(f'{topic}: cannot parse the schema of {schema.name!r}: {first}') \
             from None
 
 
