@@ -21,10 +21,10 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'report = absmc_analysis.report:main',
-            'compare = absmc_analysis.compare:main',
-            'reevaluate = absmc_analysis.reevaluate:main',
-            'bag_metrics = absmc_analysis.bag_metrics:main',
+            'report = absmc_analysis.entry_points:report',
+            'compare = absmc_analysis.entry_points:compare',
+            'reevaluate = absmc_analysis.entry_points:reevaluate',
+            'bag_metrics = absmc_analysis.entry_points:bag_metrics',
         ],
     },
 )

@@ -30,9 +30,9 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'offline = absmc_bringup.offline:main',
+            'offline = absmc_bringup.entry_points:offline',
             'recorder = absmc_bringup.recorder_node:main',
-            'prepare = absmc_bringup.prepare:main',
+            'prepare = absmc_bringup.entry_points:prepare',
             'graph_container = absmc_bringup.graph_container:main',
             'player = absmc_bringup.player_node:main',
         ],

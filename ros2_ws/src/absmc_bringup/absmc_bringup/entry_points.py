@@ -1,0 +1,13 @@
+"""The ROS-free console scripts of absmc_bringup, light to import: see absmc_common.cli."""
+
+from absmc_common.cli import run_tool
+
+
+def offline():
+    """``ros2 run absmc_bringup offline``: :func:`absmc_bringup.offline.main`."""
+    return run_tool('offline', 'absmc_bringup.offline:main')
+
+
+def prepare():
+    """``ros2 run absmc_bringup prepare``: :func:`absmc_bringup.prepare.main`."""
+    return run_tool('prepare', 'absmc_bringup.prepare:main')
