@@ -8,9 +8,13 @@ reference, the estimate) carry no stamp.
 
 ``exact`` (lockstep, and the observer in realtime mode, whose recursion needs every
 sample) releases every sample in order. ``newest`` (the controller in realtime mode)
-releases only the newest complete sample and drops the older ones: a command for a sample
-the plant has already passed is of no use, but a command must never mix the state of one
-sample with the reference or estimate of another.
+lets a controller that fell behind catch up: a sample that completes while the state
+stream already holds two newer ones is dropped, but never two samples in a row. A command
+must never mix the state of one sample with the reference or estimate of another. A sample
+only one state behind is released (its command is one sample late): when an input (the
+observer's estimate, say) lags the state by a period on a loaded machine, every sample
+completes after the next state, and dropping those (as this policy once did) left the
+controller silent for the whole run, with the plant's watchdog holding 0 V.
 """
 
 from collections import deque
@@ -25,8 +29,9 @@ class SampleAligner:
         Names of the input streams.
     policy : {'exact', 'newest'}
         ``exact``: first-in first-out per stream, every sample released in order.
-        ``newest``: a sample that completes while the ``lead`` stream already holds a newer
-        one is dropped instead of released (it is stale).
+        ``newest``: a sample that completes while the ``lead`` stream already holds
+        ``STALE_AFTER`` newer ones is dropped instead of released, unless the sample before
+        it was dropped too (at least every other sample is released).
     lead : str, optional
         With ``newest``: the stream whose newer messages make a sample stale (default: the
         first, the state).
@@ -40,6 +45,8 @@ class SampleAligner:
         Samples released, and (``newest``) samples dropped as stale.
     """
 
+    STALE_AFTER = 2   # newer states in the lead stream that make a complete sample stale
+
     def __init__(self, streams, policy='exact', lead=None, max_pending=1000):
         if policy not in ('exact', 'newest'):
             raise ValueError(f'policy: expected exact or newest, got {policy!r}')
@@ -52,6 +59,7 @@ class SampleAligner:
         self._queues = {name: deque() for name in self.streams}
         self.released = 0
         self.dropped = 0
+        self._dropped_last = False
 
     def push(self, stream, message):
         """Add a message; return the completed sample as a dict, or None."""
@@ -63,13 +71,14 @@ class SampleAligner:
         if not all(self._queues.values()):
             return None
         if self.policy == 'newest':
-            lead = self._queues[self.lead]
-            while len(lead) > 1 and all(self._queues.values()):
+            stale = len(self._queues[self.lead]) > self.STALE_AFTER
+            if stale and not self._dropped_last:
                 for q in self._queues.values():
                     q.popleft()
                 self.dropped += 1
-            if not all(self._queues.values()):
+                self._dropped_last = True
                 return None
+            self._dropped_last = False
         self.released += 1
         return {name: q.popleft() for name, q in self._queues.items()}
 

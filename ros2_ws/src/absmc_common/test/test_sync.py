@@ -36,21 +36,39 @@ def test_newest_pairs_by_order_whatever_the_arrival_order():
     assert (aligner.released, aligner.dropped) == (2, 0)
 
 
-def test_newest_drops_a_sample_that_completes_after_a_newer_state():
+def test_newest_releases_a_sample_one_state_late():
     aligner = SampleAligner(('joints', 'estimate'), policy='newest')
     aligner.push('joints', 'j0')
     aligner.push('joints', 'j1')                      # the estimate of 0 is late
-    assert aligner.push('estimate', 'e0') is None     # 0 is stale: dropped, never mixed
+    # one newer state only: 0 is released (its command one sample late, not none)
+    assert aligner.push('estimate', 'e0') == {'joints': 'j0', 'estimate': 'e0'}
     assert aligner.push('estimate', 'e1') == {'joints': 'j1', 'estimate': 'e1'}
-    assert (aligner.released, aligner.dropped) == (1, 1)
-    # several stale samples at once: only the newest complete one is released
-    for k in (2, 3, 4):
+    assert (aligner.released, aligner.dropped) == (2, 0)
+
+
+def test_newest_catches_up_dropping_every_other_stale_sample():
+    aligner = SampleAligner(('joints', 'estimate'), policy='newest')
+    for k in range(6):                                 # the controller fell behind
         aligner.push('joints', f'j{k}')
-    aligner.push('estimate', 'e2')
-    aligner.push('estimate', 'e3')
-    assert aligner.pending() == {'joints': 1, 'estimate': 0}
-    assert aligner.push('estimate', 'e4') == {'joints': 'j4', 'estimate': 'e4'}
-    assert aligner.dropped == 3
+    released = [aligner.push('estimate', f'e{k}') for k in range(6)]
+    # 0, 2 stale (two newer states or more) and dropped; 1, 3 released as every other one;
+    # 4 and 5 are within one state of the newest: released
+    assert [s and s['joints'] for s in released] == [None, 'j1', None, 'j3', 'j4', 'j5']
+    assert (aligner.released, aligner.dropped) == (4, 2)
+
+
+def test_newest_never_starves_an_input_that_lags_the_state():
+    # As found in realtime runs on a loaded machine: the estimate of sample k arrives after
+    # the state of k + 1 (or k + 2), every sample; the controller must still answer.
+    for lag in (1, 2, 3):
+        aligner = SampleAligner(('joints', 'estimate'), policy='newest')
+        for k in range(lag):
+            aligner.push('joints', f'j{k}')
+        released = 0
+        for k in range(lag, 100 + lag):
+            aligner.push('joints', f'j{k}')
+            released += aligner.push('estimate', f'e{k - lag}') is not None
+        assert released >= 50, (lag, released)
 
 
 def test_bad_arguments_name_the_value():
