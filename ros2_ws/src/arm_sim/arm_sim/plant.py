@@ -69,6 +69,10 @@ class DriveLimits:
                               if current_limit is None
                               else np.asarray(current_limit, dtype=float))
         self.position_limits = position_limits
+        # The 1 kHz path tests against these (bounds with the margin, computed once).
+        self._position_bounds = None if position_limits is None else (
+            np.asarray(position_limits[0], dtype=float) - self.POSITION_MARGIN,
+            np.asarray(position_limits[1], dtype=float) + self.POSITION_MARGIN)
         self.limited_commands = 0
         self.out_of_range_samples = 0
         self.last_limited = None
@@ -77,7 +81,7 @@ class DriveLimits:
     def limit(self, u):
         """The voltages (n,) applied for the checked command ``u`` (n,), in V."""
         limit = self.command_limit
-        if np.all(np.abs(u) <= limit):
+        if (np.abs(u) <= limit).all():
             return u
         self.limited_commands += 1
         self.last_limited = u.copy()
@@ -88,8 +92,14 @@ class DriveLimits:
     def check(self, state, sample):
         """Count ``state`` (3, n) of sample ``sample`` if it is out of range; True if not."""
         q, _, i = state
+        # Fast path (every sample): a NaN fails every comparison, so a finite sum and
+        # currents within their bound mean a finite state in range.
+        bounds = self._position_bounds
+        if (math.isfinite(state.sum()) and (np.abs(i) <= self.current_limit).all()
+                and (bounds is None or ((q >= bounds[0]).all() and (q <= bounds[1]).all()))):
+            return True
         reason = None
-        if not np.all(np.isfinite(state)):
+        if not np.isfinite(state).all():
             reason = 'a non-finite state'
         elif np.any(np.abs(i) > self.current_limit):
             reason = (f'|current| {np.max(np.abs(i)):.6g} A above the bound '
