@@ -20,8 +20,11 @@ fault from issue 13's list drawn at random (seeded) and injected at a random mom
 Per run it decides: detected (non-zero exit with a reason, or a warning or count in
 metrics.json / the tools' output); wrong result with exit 0 (metrics that differ from a
 fault-free lockstep baseline of the same scenario: exactly for lockstep, outside a broad
-plausibility band for realtime, whose fault-free results vary 50x on a loaded machine; or
-a fault that must stop the run, such as a kill, ending with exit 0); orphans (processes of
+plausibility band for realtime, whose fault-free results vary 50x on a loaded machine, and
+a run exit 3, not valid, counts as detected: the watchdog held or the plant left its range;
+a fault that must stop the run, such as a kill, ending with exit 0; a Ctrl-C that ends in
+exit 0, which happens when it reaches bag_metrics as it finishes, since bash then runs no
+trap, is judged by its result like the other faults); orphans (processes of
 the run still alive after the script exited: every process of a run carries a unique
 marker in its environment, found through /proc); bag unreadable (absmc_analysis'
 read_trace, what report and bag_metrics use, cannot read the bag; rosbags' Reader, which
@@ -453,12 +456,15 @@ class Suite:
         elif flags:
             verdict.detected = True
             verdict.note += '; '.join(flags)[:200]
-        if code == 0 and verdict.injected and fault in ('kill9', 'sigterm', 'ctrl_c',
-                                                        'ctrl_c_metrics', 'malformed',
+        if code == 0 and verdict.injected and fault in ('kill9', 'sigterm', 'malformed',
                                                         'disk_full'):
             verdict.wrong = True  # such a fault must stop the run
             verdict.note += ' exit 0 despite the fault'
         elif code == 0 and not flags:
+            if fault in ('ctrl_c', 'ctrl_c_metrics') and verdict.injected:
+                # bash runs no trap when the foreground tool took the SIGINT and exited 0
+                # (it had finished): judged by the result, which must be the fault-free one.
+                verdict.note += 'Ctrl-C when the work was done; '
             if metrics is None:
                 verdict.wrong = True
                 verdict.note += ' exit 0 without metrics.json'
