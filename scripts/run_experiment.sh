@@ -163,9 +163,11 @@ fail() {
 
 trap 'echo "run_experiment: interrupted" >&2; stop_all; exit 130' INT TERM
 # A Ctrl-C that the foreground command handled (exit 130 from its KeyboardInterrupt) is not
-# passed on to this script's trap by bash: the command's exit code says it.
+# passed on to this script's trap by bash: the command's exit code says it. 254 is `ros2
+# run`'s code for a child killed by SIGINT (256 - 2): a Ctrl-C in the first tenth of a
+# second, while the console script's own wrapper still imports.
 interrupted_in() {  # expected-code actual-code
-  if [ "$2" = "$1" ]; then
+  if [ "$2" = "$1" ] || [ "$2" = 254 ]; then
     echo "run_experiment: interrupted" >&2
     stop_all
     exit 130
