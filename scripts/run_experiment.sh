@@ -258,9 +258,14 @@ if [ "$record" = 1 ]; then
 fi
 if [ "$record" = 1 ] || [ "${record_in_container:-0}" = 1 ]; then
   code=0
-  ros2 run absmc_analysis bag_metrics "$out/bag" --scenario "$scenario" \
-    ${controller:+--controller "$controller"} --out "$out/metrics.json" || code=$?
-  interrupted_in 130 "$code"
+  # In the background, waited for: a Ctrl-C then interrupts `wait`, so this script's trap
+  # runs whatever the tool does with it (as a foreground command, bash would pass the
+  # Ctrl-C on only if the tool died of it).
+  (trap - INT QUIT; exec ros2 run absmc_analysis bag_metrics "$out/bag" --scenario \
+    "$scenario" ${controller:+--controller "$controller"} --out "$out/metrics.json") &
+  pids[bag_metrics]=$!
+  wait "${pids[bag_metrics]}" || code=$?
+  unset 'pids[bag_metrics]'
   if [ "$code" = 3 ]; then
     # bag_metrics wrote the metrics, but the run does not evaluate the controller (the
     # plant left its physical range, the watchdog held, the end was not recorded).
