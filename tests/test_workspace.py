@@ -18,7 +18,7 @@ ENTRY_POINTS = {
     'ndo_observer': {'ndo_node': 'ndo_observer.ndo_node:main'},
     'trajectory_gen': {'trajectory_node': 'trajectory_gen.trajectory_node:main'},
     'absmc_controller': {'controller_node': 'absmc_controller.controller_node:main'},
-    'absmc_bringup': {'offline': 'absmc_bringup.offline:main',
+    'absmc_bringup': {'offline': 'absmc_bringup.entry_points:offline',
                       'recorder': 'absmc_bringup.recorder_node:main'},
     'absmc_analysis': {},
 }
