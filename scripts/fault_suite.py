@@ -618,6 +618,9 @@ def main(argv=None):
     suite = Suite(out.resolve(), options.seed,
                   int(os.environ.get('ROS_DOMAIN_ID') or 200 + os.getpid() % 30))
     verdicts = []
+    # Started in the background (nohup ... &), this process has SIGINT ignored, and so
+    # would every run_experiment.sh it starts: no trap of theirs could catch a Ctrl-C.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     previous = signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
         for index in range(options.runs):

@@ -266,6 +266,9 @@ if [ "$record" = 1 ] || [ "${record_in_container:-0}" = 1 ]; then
   pids[bag_metrics]=$!
   wait "${pids[bag_metrics]}" || code=$?
   unset 'pids[bag_metrics]'
+  # A shell started with SIGINT ignored (a background job) cannot trap it: the tool's
+  # exit code still tells.
+  interrupted_in 130 "$code"
   if [ "$code" = 3 ]; then
     # bag_metrics wrote the metrics, but the run does not evaluate the controller (the
     # plant left its physical range, the watchdog held, the end was not recorded).
