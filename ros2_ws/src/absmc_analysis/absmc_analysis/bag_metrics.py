@@ -243,9 +243,8 @@ def main(argv=None):
     try:
         return _main(argv)
     except KeyboardInterrupt:
-        import sys
-        print('bag_metrics: interrupted', file=sys.stderr)
-        return 130
+        from absmc_common.cli import interrupted
+        return interrupted('bag_metrics')
 
 
 def _main(argv):

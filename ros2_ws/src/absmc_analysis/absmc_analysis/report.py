@@ -49,6 +49,7 @@ import numpy as np
 from absmc_analysis import plots
 from absmc_analysis.errors import AnalysisError
 from absmc_analysis.metrics import compute_metrics, METRIC_UNITS, Trace
+from absmc_common.cli import interrupted
 from absmc_common.errors import AbsmcError
 from absmc_common.graph import EXPERIMENT_PARAMETERS
 
@@ -655,8 +656,7 @@ def main(argv=None):
     try:
         return _main(argv)
     except KeyboardInterrupt:
-        print(f'{PROG}: interrupted', file=sys.stderr)
-        return 130
+        return interrupted(PROG)
 
 
 def _main(argv):

@@ -33,6 +33,7 @@ from absmc_analysis.metrics import compute_metrics, format_summary, METRIC_UNITS
 from absmc_bringup.errors import BringupError
 from absmc_bringup.scenario import close_cores, Scenario
 from absmc_common import graph
+from absmc_common.cli import interrupted
 from absmc_common.errors import AbsmcError
 from absmc_common.timing import ns_to_s
 from absmc_controller.controllers import CONTROLLER_TYPES
@@ -293,8 +294,7 @@ def main(argv=None):
               file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print('offline: interrupted', file=sys.stderr)
-        return 130
+        return interrupted('offline')
     for text in plant_status_warnings(document):
         print(f'offline: warning: {text}', file=sys.stderr)
     print(format_summary(document))

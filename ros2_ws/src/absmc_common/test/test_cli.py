@@ -53,3 +53,41 @@ def test_ctrl_c_while_report_imports_numpy_gives_no_traceback(tmp_path):
     assert 'Traceback' not in err, err
     assert process.returncode == EXIT_INTERRUPTED, err
     assert err.strip().splitlines()[-1] == 'report: interrupted', err
+
+
+SECOND_SIGINT = '''
+import os
+import signal
+import sys
+import threading
+import time
+
+from absmc_common.cli import interrupted, run_tool
+
+
+def _second_ctrl_c():
+    # ros2 run forwards the terminal's SIGINT: it lands while the interpreter joins threads
+    time.sleep(0.3)
+    os.kill(os.getpid(), signal.SIGINT)
+
+
+def main(argv):
+    try:
+        threading.Thread(target=_second_ctrl_c).start()
+        raise KeyboardInterrupt
+    except KeyboardInterrupt:
+        return interrupted(argv[0])
+
+
+sys.exit(run_tool('twice', '__main__:main', [sys.argv[1]]))
+'''
+
+
+def test_a_second_ctrl_c_while_the_tool_exits_adds_no_traceback(tmp_path):
+    # As found in CI: 'Exception ignored in threading._shutdown ... KeyboardInterrupt'
+    script = tmp_path / 'twice.py'
+    script.write_text(SECOND_SIGINT)
+    result = subprocess.run(['python', str(script), 'twice'], capture_output=True, text=True,
+                            timeout=60)
+    assert result.returncode == EXIT_INTERRUPTED, result.stderr
+    assert result.stderr == 'twice: interrupted\n', result.stderr
