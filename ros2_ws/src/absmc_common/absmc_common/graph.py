@@ -89,6 +89,14 @@ PLANT_STATUS_LABELS = ('samples', 'rejected_commands', 'limited_commands', 'stra
                        'watchdog_samples', 'out_of_range_samples', 'watchdog_from_start',
                        'complete')
 
+# The plant's true state where its sensors are not ideal (realism profile, issue 12):
+# /joint_states and /motor_states carry what the sensors measure (quantised, filtered,
+# delayed, noisy), which is what the observer and controller see; these carry the truth in
+# the same layouts, for evaluation. Published only when a measurement differs from the truth,
+# so an ideal run's graph and bag are unchanged; the analysis evaluates these when present.
+TOPIC_TRUE_JOINT_STATES = '/arm_sim/ground_truth/joint_states'
+TOPIC_TRUE_MOTOR_STATES = '/arm_sim/ground_truth/motor_states'
+
 # The controller stamps every command with the sample it answers, in the label of the
 # layout's one dimension ('joint@<k>', k zero-padded to COMMAND_SAMPLE_DIGITS digits): the
 # plant applies a command only to the sample it was computed for, and refuses unstamped
