@@ -135,6 +135,19 @@ class DriveLimited:
         if self.drive is not None:
             self.drive.check(self.state, self.step_index)
 
+    @property
+    def sensors_ideal(self):
+        """True when every sensor element is off: measured_state then equals state."""
+        return True
+
+    @property
+    def measured_state(self):
+        """What the sensors report for the current sample, shape (3, n): q, dq, i.
+
+        A copy of the true ``state`` (rad, rad/s, A) while the sensors are ideal.
+        """
+        return np.array(self.state, dtype=float)
+
 
 class AnalyticJointPlant(DriveLimited):
     """n DC-motor joints of eq. (1) with injected disturbances.
