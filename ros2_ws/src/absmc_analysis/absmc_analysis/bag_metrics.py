@@ -203,10 +203,19 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         'samples': int(trace.time.size),
         'bag_warnings': list(data.warnings),
         # Recorded commands the plant rejected (wrong length, non-finite): not evaluated.
-        'commands_left_out': int(getattr(data, 'rejected_commands', 0)),
+        'commands_left_out': data.rejected_commands,
+        # Samples the recording lost mid-run (realtime): the metrics cover the others.
+        'samples_lost': data.lost_samples,
     }
     # The plant's counters (rejected, limited, stray commands; samples out of range).
     document.update(plant_status_document(recorded_plant_status(data)))
+    if data.lost_samples:
+        validity = document['validity'] or {'ok': False, 'reasons': []}
+        validity['reasons'].append(
+            f'the recording lost {data.lost_samples} samples mid-run: the metrics cover '
+            f'{trace.time.size} of {trace.time.size + data.lost_samples}')
+        validity['ok'] = False
+        document['validity'] = validity
     if document['plant_status'] is None:
         document['bag_warnings'].append(f'no plant status recorded ({TOPIC_PLANT_STATUS})')
     # Dual-arm runs whose bag has the end-effector topics: per-arm metrics, as offline.

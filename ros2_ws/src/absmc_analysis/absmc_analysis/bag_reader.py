@@ -556,6 +556,11 @@ class BagData:
     complete : bool
         False when an MCAP file ended early or was corrupt.
     warnings : list of str
+    rejected_commands : int
+        Set by :func:`read_trace`: recorded commands the plant refused (left out).
+    lost_samples : int
+        Set by :func:`read_trace`: samples missing from the recording mid-run (gaps in the
+        /joint_states stamps of a realtime run); the metrics cover the others.
     """
 
     source: BagSource
@@ -563,6 +568,8 @@ class BagData:
     topics: dict
     complete: bool = True
     warnings: list = field(default_factory=list)
+    rejected_commands: int = 0
+    lost_samples: int = 0
 
     def __getitem__(self, topic):
         return self.series[topic]
@@ -776,22 +783,46 @@ def with_warnings(error, warning_list):
     return AnalysisError(f'{error} (the bag: ' + '; '.join(warning_list) + ')')
 
 
-def _check_stamps(stamps, topic):
-    """The sample period in ns from strictly uniform stamps, else an AnalysisError."""
+def _check_stamps(stamps, topic, gaps=False):
+    """The sample period in ns and the samples missing between uniform stamps.
+
+    Parameters
+    ----------
+    stamps : ndarray, shape (K,)
+        Sample stamps in ns.
+    topic : str
+        For messages.
+    gaps : bool
+        Admit missing samples (steps that are whole multiples of the period): a realtime
+        recording that lost messages. Otherwise any step but one period is an error.
+
+    Returns
+    -------
+    tuple of (int, int)
+        The sample period in ns, and the number of samples missing between the stamps.
+
+    Raises
+    ------
+    AnalysisError
+        Fewer than two stamps, stamps that do not increase, a repeated or off-grid stamp,
+        or (without ``gaps``) a missing sample.
+    """
     if stamps.size < 2:
         raise AnalysisError(f'{topic}: {stamps.size} message(s), a run needs at least two')
     steps = np.diff(stamps)
     period = int(np.median(steps))
     if period <= 0:
         raise AnalysisError(f'{topic}: stamps do not increase (median step {period} ns)')
-    bad = np.flatnonzero(steps != period)
+    bad = np.flatnonzero((steps != period) if not gaps else
+                         ((steps <= 0) | (steps % period != 0)))
     if bad.size:
         i = int(bad[0])
         raise AnalysisError(
             f'{topic}: stamp steps from {stamps[i] * 1e-9:.9f} s to '
             f'{stamps[i + 1] * 1e-9:.9f} s at message {i + 1} (sample period {period} ns): '
-            'a sample is missing or repeated, so messages cannot be aligned by order')
-    return period
+            + ('a sample is repeated or off the sample grid' if gaps else
+               'a sample is missing or repeated, so messages cannot be aligned by order'))
+    return period, int(np.sum(steps // period - 1))
 
 
 def align_counts(counts, reference_topic, max_tail):
@@ -878,7 +909,10 @@ def _read_trace(path, scenario, controller, max_tail, data, alignment):
     n = len(names)
     if n == 0:
         raise AnalysisError(f'{TOPIC_JOINT_STATES}: messages name no joints')
-    _check_stamps(joints.fields['stamp_ns'], TOPIC_JOINT_STATES)
+    # A realtime recording may have lost samples mid-run (the recorder outrun): aligned by
+    # log time, and the run is marked not valid (bag_metrics.run_validity).
+    _, lost = _check_stamps(joints.fields['stamp_ns'], TOPIC_JOINT_STATES,
+                            gaps=alignment != 'order')
 
     arrays = {
         TOPIC_MOTOR_STATES: _per_sample(data, TOPIC_MOTOR_STATES, (2, n),
@@ -925,7 +959,12 @@ def _read_trace(path, scenario, controller, max_tail, data, alignment):
     counts[TOPIC_COMMANDS] = min(counts[TOPIC_COMMANDS], len(joints))
     if alignment not in ('auto', 'order', 'time'):
         raise AnalysisError(f'alignment: expected auto, order or time, got {alignment!r}')
-    if alignment == 'time' or (alignment == 'auto' and any(
+    if lost:
+        data.lost_samples = lost
+        _warn(data.warnings, f'bag {str(data.source.path)!r}: the recording lost {lost} '
+              f'samples mid-run (gaps in the {TOPIC_JOINT_STATES} stamps); the metrics cover '
+              f'the {len(joints)} recorded ones')
+    if alignment == 'time' or lost or (alignment == 'auto' and any(
             abs(count - counts[TOPIC_JOINT_STATES]) > max_tail for count in counts.values())):
         return _time_aligned_trace(data, joints, arrays, log_times, labels, scenario,
                                    controller, max_tail)
@@ -1022,6 +1061,17 @@ def _time_aligned_trace(data, joints, arrays, log_times, labels, scenario, contr
         stamps, motors = stamps[:k], motors[:k]
         joints = dataclasses.replace(joints, log_time_ns=joints.log_time_ns[:k], fields={
             key: values[:k] for key, values in joints.fields.items()})
+    if data.lost_samples:
+        # Paired by order only if both topics lost the same samples: the plant publishes a
+        # sample's two messages together, so each pair is logged within a sample period.
+        period = int(np.median(np.diff(stamps)))
+        apart = np.abs(log_times[TOPIC_MOTOR_STATES][:k] - joints.log_time_ns[:k])
+        if apart.size and int(apart.max()) >= period:
+            i = int(np.argmax(apart >= period))
+            raise AnalysisError(
+                f'the recording lost samples of {TOPIC_JOINT_STATES} and {TOPIC_MOTOR_STATES} '
+                f'apart (message {i} of each logged {apart[i] * 1e-9:.6f} s apart): the '
+                'states cannot be paired')
     aligned = {topic: _newest_logged(log_times[topic], values, stamps)
                for topic, values in arrays.items()}
     command = np.vstack((motors[1:, 1, :], aligned[TOPIC_COMMANDS][-1:]))
@@ -1040,6 +1090,7 @@ def _time_aligned_trace(data, joints, arrays, log_times, labels, scenario, contr
 
 
 def sample_period_of(data):
-    """The sample period in s: the step of the /joint_states stamps (uniform, checked)."""
-    period_ns = _check_stamps(data[TOPIC_JOINT_STATES].fields['stamp_ns'], TOPIC_JOINT_STATES)
+    """The sample period in s: the step of the /joint_states stamps (on a uniform grid)."""
+    period_ns, _ = _check_stamps(data[TOPIC_JOINT_STATES].fields['stamp_ns'],
+                                 TOPIC_JOINT_STATES, gaps=True)
     return period_ns * 1e-9

@@ -112,8 +112,12 @@ def sample_messages(run, i):
 
 
 def write_bag(path, run, counts=None, skip=None, topics=TOPICS, recorder=None):
-    """Write run as a rosbag2 bag; counts: topic -> messages to keep, skip: (topic, i)."""
+    """Write run as a rosbag2 bag; counts: topic -> messages to keep, skip: (topic, i).
+
+    skip may also be a set of (topic, i) pairs.
+    """
     counts = counts or {}
+    skipped = {skip} if isinstance(skip, tuple) else set(skip or ())
     k = run['stamp_ns'].size
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         connections = {topic: writer.add_connection(topic, msgtype, typestore=STORE)
@@ -122,7 +126,8 @@ def write_bag(path, run, counts=None, skip=None, topics=TOPICS, recorder=None):
             writer.set_custom_data(bag_reader.RECORDER_INFO_KEY, json.dumps(recorder))
         for i in range(k):
             for topic, message in sample_messages(run, i).items():
-                if topic not in connections or i >= counts.get(topic, k) or skip == (topic, i):
+                if topic not in connections or i >= counts.get(topic, k) \
+                        or (topic, i) in skipped:
                     continue
                 data = STORE.serialize_cdr(message, topics[topic])
                 writer.write(connections[topic], int(run['stamp_ns'][i]), data)

@@ -175,7 +175,29 @@ def test_a_missing_sample_stamp_is_an_error(tmp_path):
     run = synthetic_run(50)
     path = write_bag(tmp_path / 'bag', run, skip=('/joint_states', 20))
     with pytest.raises(AnalysisError, match='a sample is missing or repeated'):
+        read_trace(path, alignment='order')
+    # by time: the joint states lost a sample that the motor states kept, so the two
+    # cannot be paired by order
+    with pytest.raises(AnalysisError, match='cannot be paired'):
         read_trace(path)
+
+
+def test_samples_the_recording_lost_are_counted_and_the_run_is_not_valid(tmp_path):
+    # As found in the fault suite: a realtime recorder outrun under load lost the same
+    # samples of every topic mid-run; the bag was refused ('metrics from the bag failed')
+    run = synthetic_run(60)
+    lost = range(20, 26)
+    path = write_bag(tmp_path / 'bag', run, skip={(topic, i) for topic in TOPICS for i in lost})
+    kept = np.array([i for i in range(60) if i not in lost])
+    with pytest.warns(BagWarning, match='the recording lost 6 samples mid-run'):
+        trace = read_trace(path)
+    np.testing.assert_array_equal(trace.time, run['stamp_ns'][kept] * 1e-9)
+    np.testing.assert_array_equal(trace.position, run['position'][kept])
+    np.testing.assert_array_equal(trace.current, run['motor'][kept, 0, :])
+    document = metrics_from_bag(path, 0.0, 'synthetic', 'absmc')
+    assert document['samples_lost'] == 6 and document['samples'] == 54
+    assert document['validity']['ok'] is False
+    assert 'the recording lost 6 samples mid-run' in document['validity']['reasons'][-1]
 
 
 def test_a_missing_needed_topic_is_an_error(tmp_path):
