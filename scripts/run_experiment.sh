@@ -3,6 +3,7 @@
 #
 #   scripts/run_experiment.sh SCENARIO [--controller C] [--mode lockstep|realtime]
 #                             [--layout processes|container] [--out DIR] [--no-record]
+#                             [--hosts plant=NS,control=NS[,recorder=NS]]
 #
 # Every node is started with `ros2 run ... --ros-args --params-file DIR/params.yaml`: one
 # process per node (layout processes, the default), or the four control-loop nodes and the
@@ -10,6 +11,9 @@
 # Ctrl-C, or any node exiting early, stops the whole graph (no orphans), closes the bag and
 # exits non-zero with the reason. A node still running RUN_EXPERIMENT_STOP_TIMEOUT seconds
 # (default 10) after SIGINT has its stack printed to its log and is killed.
+# --hosts runs arm_sim, the control nodes and the recorder in those network namespaces
+# (scripts/hosts.sh; DDS over UDPv4, discovery range SUBNET); in realtime mode a node on
+# another host than the plant that exits early is reported and the plant's watchdog holds.
 # Results: DIR/bag (rosbag2, MCAP), DIR/metrics.json, DIR/params.yaml, DIR/logs/*.log.
 # Exit: 0 done; 1 a node or step failed; 2 bad input; 3 a run that is not valid (metrics
 # written, validity.ok false: out of physical range, watchdog held, cut); 130 interrupted.
@@ -17,7 +21,7 @@ set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 usage() {
-  sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  sed -n '2,19p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
 }
 
 scenario=''
@@ -26,6 +30,7 @@ mode=''
 out=''
 layout=processes
 record=1
+hosts=''
 while [ $# -gt 0 ]; do
   case "$1" in
     --controller) controller=${2:?--controller needs a value}; shift 2 ;;
@@ -33,6 +38,7 @@ while [ $# -gt 0 ]; do
     --out) out=${2:?--out needs a value}; shift 2 ;;
     --layout) layout=${2:?--layout needs a value}; shift 2 ;;
     --no-record) record=0; shift ;;
+    --hosts) hosts=${2:?--hosts needs a value}; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     -*) echo "run_experiment: unknown option $1" >&2; usage >&2; exit 2 ;;
     *)
@@ -62,6 +68,16 @@ if [ ! -f "$root/ros2_ws/install/setup.bash" ] || [ ! -x "$root/.venv/bin/python
 fi
 # shellcheck source=scripts/env.sh
 source "$root/scripts/env.sh"
+# shellcheck source=scripts/hosts.sh
+source "$root/scripts/hosts.sh"
+if [ -n "$hosts" ]; then
+  hosts_parse "$hosts"
+  if [ "$layout" = container ]; then
+    echo 'run_experiment: --hosts splits the graph across hosts; use --layout processes' >&2
+    exit 2
+  fi
+  hosts_environment
+fi
 
 label="$scenario${controller:+_$controller}${mode:+_$mode}"
 out=${out:-"$root/results/$(basename "${label%.yaml}")"}
@@ -86,8 +102,9 @@ start() {  # name package executable [extra ROS arguments...]
   shift 3
   # A script's background jobs start with SIGINT ignored, until `ros2 run` has set its
   # handler: restored here, so that a Ctrl-C during start-up is not lost.
-  (trap - INT QUIT; exec "${supervise[@]}" ros2 run "$package" "$executable" --ros-args \
-    --params-file "$params" "$@") > "$out/logs/$name.log" 2>&1 &
+  hosts_prefix "$name"
+  (trap - INT QUIT; exec "${supervise[@]}" "${host_exec[@]}" ros2 run "$package" \
+    "$executable" --ros-args --params-file "$params" "$@") > "$out/logs/$name.log" 2>&1 &
   pids[$name]=$!
 }
 
@@ -229,6 +246,13 @@ while kill -0 "${pids[arm_sim]}" 2> /dev/null; do
       code=0
       wait "${pids[$name]}" || code=$?
       unset "pids[$name]"
+      if [ "$(value mode)" = realtime ] && hosts_remote "$name"; then
+        # Another host's node: the plant cannot tell, its watchdog holds 0 V; the metrics
+        # judge the run.
+        echo "run_experiment: warning: $name on host ${host_of[$(hosts_role "$name")]}" \
+          "exited early with code $code; the plant runs on under its watchdog" >&2
+        continue
+      fi
       fail "$name exited early with code $code$(reason_in_log "$name")"
     fi
   done
