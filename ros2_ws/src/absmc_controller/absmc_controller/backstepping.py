@@ -11,10 +11,16 @@ Implements section 3 of the corrected control law (``shared/spec/control_law.md`
 with sw = sat (smooth, s/sqrt(s² + xi²)) or sgn (the classical baseline), alpha2_dot
 computed analytically with x2' replaced by its estimate, and an optional adaptive Delta3
 (sigma-modification with a dead zone and projection).
+
+Measured inputs (issue 12): optional low-pass filters on dq and i, applied before every use
+(s2, alpha1_dot, f(x), the x2' estimate, alpha2_dot), and an optional x2' estimate from the
+filtered derivative of the measured dq in place of the model's. All off by default.
 """
 
 import numpy as np
 
+from absmc_common.errors import AbsmcError
+from absmc_common.estimators import FilteredDerivative, LowPass
 from absmc_controller.errors import ControllerError
 
 
@@ -90,10 +96,23 @@ class BacksteppingSlidingMode:
         Whether the disturbance estimate is used (False: D_hat = 0).
     adaptive_delta3 : AdaptiveGain, optional
         Adapts Delta3 from s3 when given.
+    velocity_filter_hz, current_filter_hz : array_like, shape (n,)
+        Corners in Hz of the low-pass on the measured dq and i before every use; 0 (the
+        default) uses the measurement as it is.
+    acceleration_filter_hz : array_like, shape (n,)
+        0 (the default): x2' in alpha2_dot from the model, ``a*x3 - b*x2 + c*sin(x1) +
+        D2_hat`` (spec); > 0: x2' is the filtered derivative of the measured dq with this
+        corner in Hz.
+    filter_order : {1, 2}
+        Order of those filters (absmc_common.estimators).
+    sample_period : float, optional
+        Ts in s; needed when a filter is on.
     """
 
     def __init__(self, model, k1, k2, k3, mu2, xi2, delta3, xi3, switching='sat',
-                 use_observer=True, adaptive_delta3=None):
+                 use_observer=True, adaptive_delta3=None, velocity_filter_hz=0.0,
+                 current_filter_hz=0.0, acceleration_filter_hz=0.0, filter_order=1,
+                 sample_period=None):
         n = model.joint_count
         self.model = model
         arrays = {}
@@ -113,6 +132,28 @@ class BacksteppingSlidingMode:
         self.switching = switching
         self.uses_observer = use_observer
         self.adaptive_delta3 = adaptive_delta3
+        # Filters exist only where a corner is > 0: off, the step is today's, bit for bit.
+        self.velocity_filter = self.current_filter = self.acceleration_estimate = None
+        corners = {}
+        for name, value in (('velocity_filter_hz', velocity_filter_hz),
+                            ('current_filter_hz', current_filter_hz),
+                            ('acceleration_filter_hz', acceleration_filter_hz)):
+            corners[name] = np.asarray(value, float)
+            if np.any(corners[name] != 0.0) and sample_period is None:
+                raise ControllerError(f'{name} {value!r} needs the sample period')
+        try:
+            if np.any(corners['velocity_filter_hz'] != 0.0):
+                self.velocity_filter = LowPass(corners['velocity_filter_hz'], sample_period,
+                                               (n,), filter_order)
+            if np.any(corners['current_filter_hz'] != 0.0):
+                self.current_filter = LowPass(corners['current_filter_hz'], sample_period,
+                                              (n,), filter_order)
+            if np.any(corners['acceleration_filter_hz'] != 0.0):
+                self.acceleration_estimate = FilteredDerivative(
+                    corners['acceleration_filter_hz'], sample_period, (n,), filter_order)
+                self._model_acceleration = corners['acceleration_filter_hz'] == 0.0
+        except AbsmcError as error:
+            raise ControllerError(f'controller filters: {error}') from None
         self.diagnostics = np.zeros((4, n))
 
     DIAGNOSTIC_LABELS = ('s1', 's2', 's3', 'delta3')
@@ -121,6 +162,10 @@ class BacksteppingSlidingMode:
         """Forget adaptation and diagnostics."""
         if self.adaptive_delta3 is not None:
             self.adaptive_delta3.reset()
+        for estimator in (self.velocity_filter, self.current_filter,
+                          self.acceleration_estimate):
+            if estimator is not None:
+                estimator.reset()
         self.diagnostics[:] = 0.0
 
     def _switch(self, s, xi):
@@ -151,6 +196,12 @@ class BacksteppingSlidingMode:
             d2_hat, d3_hat = estimate
         else:
             d2_hat = d3_hat = 0.0
+        if self.acceleration_estimate is not None:
+            measured_acceleration = self.acceleration_estimate.update(dq)
+        if self.velocity_filter is not None:
+            dq = self.velocity_filter.update(dq)
+        if self.current_filter is not None:
+            i = self.current_filter.update(i)
         sin_q = np.sin(q)
 
         s1 = q - yd
@@ -164,6 +215,8 @@ class BacksteppingSlidingMode:
 
         # x2' estimated from the model and D2_hat (D2_hat' taken as 0).
         dq_dot = m.a * i - m.b * dq + m.c * sin_q + d2_hat
+        if self.acceleration_estimate is not None:
+            dq_dot = np.where(self._model_acceleration, dq_dot, measured_acceleration)
         s2_dot = dq_dot - alpha1_dot
         alpha1_ddot = -self.k1 * (dq_dot - yd2) + yd3
         alpha2_dot = (-self.k2 * s2_dot - (dq - yd1) + m.b * dq_dot - m.c * np.cos(q) * dq

@@ -45,6 +45,20 @@ def _backstepping_parameters(prefix, k, mu2, xi2, delta3, xi3, adaptive):
             Param(f'{prefix}.xi3', [xi3], 'boundary width xi3 of sat(s3), per joint', 'A',
                   low=1e-12),
         ]
+    params += [
+        Param(f'{prefix}.velocity_filter_hz', [0.0],
+              'corner of the low-pass on the measured joint velocity before every use; 0: '
+              'unfiltered, per joint', 'Hz', low=0.0),
+        Param(f'{prefix}.current_filter_hz', [0.0],
+              'corner of the low-pass on the measured motor current before every use; 0: '
+              'unfiltered, per joint', 'Hz', low=0.0),
+        Param(f'{prefix}.acceleration_filter_hz', [0.0],
+              "x2' in alpha2_dot: 0 from the model (a*i - b*dq + c*sin(q) + D2_hat); > 0 the "
+              'corner of the filtered derivative of the measured velocity, per joint', 'Hz',
+              low=0.0),
+        Param(f'{prefix}.filter_order', 1, 'order of those filters (critically damped)', '',
+              low=1, high=2),
+    ]
     if adaptive:
         params += [
             Param(f'{prefix}.adaptive', False, 'adapt Delta3 by sigma-modification'),
@@ -80,6 +94,11 @@ PARAMETERS = (
         Param('pid_rc.ki', [20.0], 'integral gain, per joint', 'V/(rad*s)', low=0.0),
         Param('pid_rc.kd', [0.2], 'derivative gain on measured velocity, per joint',
               'V*s/rad', low=0.0),
+        Param('pid_rc.derivative_filter_hz', [0.0],
+              'corner of the low-pass on the measured velocity of the derivative term; 0: '
+              'unfiltered, per joint', 'Hz', low=0.0),
+        Param('pid_rc.filter_order', 1, 'order of that filter (critically damped)', '',
+              low=1, high=2),
         Param('pid_rc.period', 6.283185307179586,
               'repetitive period T (the reference period); 0 disables repetitive control',
               's', low=0.0),
@@ -134,13 +153,18 @@ def build_controller(values, joint_count, sample_period, controller_type=None):
             phase_lead=values['pid_rc.phase_lead'],
             filter_half_width=values['pid_rc.filter_half_width'], joint_count=joint_count,
             learning_start=values['pid_rc.learning_start'],
-            learning_ramp=values['pid_rc.learning_ramp'])
+            learning_ramp=values['pid_rc.learning_ramp'],
+            derivative_filter_hz=joint_values('pid_rc.derivative_filter_hz'),
+            filter_order=values['pid_rc.filter_order'])
 
     model = MotorJointModel.from_parameters(values, 'model', joint_count)
     gains = {key: joint_values(f'{name}.{key}') for key in ('k1', 'k2', 'k3', 'mu2', 'delta3')}
+    filters = {key: joint_values(f'{name}.{key}') for key in (
+        'velocity_filter_hz', 'current_filter_hz', 'acceleration_filter_hz')}
+    filters.update(filter_order=values[f'{name}.filter_order'], sample_period=sample_period)
     if name == 'smc_sign':
         return BacksteppingSlidingMode(model, **gains, xi2=0.0, xi3=0.0, switching='sign',
-                                       use_observer=False)
+                                       use_observer=False, **filters)
     adaptive = None
     if name == 'absmc' and values['absmc.adaptive']:
         adaptive = AdaptiveGain(
@@ -150,4 +174,4 @@ def build_controller(values, joint_count, sample_period, controller_type=None):
             sample_period)
     return BacksteppingSlidingMode(
         model, **gains, xi2=joint_values(f'{name}.xi2'), xi3=joint_values(f'{name}.xi3'),
-        switching='sat', use_observer=(name == 'absmc'), adaptive_delta3=adaptive)
+        switching='sat', use_observer=(name == 'absmc'), adaptive_delta3=adaptive, **filters)

@@ -10,7 +10,8 @@ Q is a zero-phase moving average over ``2*half_width + 1`` taps, centred on k - 
 needs only samples older than k. The period T/Ts is generally not a whole number of samples
 (2*pi s for y_d = sin t): both delay lines are read with linear interpolation at the
 fractional delay. The derivative acts on the measured velocity (no differencing of the
-error), against the reference velocity.
+error), against the reference velocity, optionally low-passed (issue 12: a differenced,
+quantised velocity).
 
 ``e_l = w[k]*e[k]`` is the learned error, with a learning weight w that is 0 before the
 learning start t_l, rises as a raised cosine over the learning ramp t_r and is 1 after
@@ -31,6 +32,8 @@ import math
 
 import numpy as np
 
+from absmc_common.errors import AbsmcError
+from absmc_common.estimators import LowPass
 from absmc_controller.errors import ControllerError
 
 
@@ -142,6 +145,11 @@ class PidRepetitive:
     learning_ramp : float
         t_r: duration in s of the raised-cosine fade-in of the learned error after t_l, >= 0
         (0: a step at t_l).
+    derivative_filter_hz : array_like, shape (n,) or scalar
+        Corner in Hz of the critically damped low-pass on the measured velocity of the
+        derivative term, >= 0; 0 (the default) uses the measurement as it is.
+    filter_order : {1, 2}
+        Order of that low-pass.
 
     Raises
     ------
@@ -155,7 +163,7 @@ class PidRepetitive:
 
     def __init__(self, kp, ki, kd, sample_period, period=0.0, learning_gain=0.0,
                  phase_lead=0, filter_half_width=20, joint_count=1, learning_start=0.0,
-                 learning_ramp=0.0):
+                 learning_ramp=0.0, derivative_filter_hz=0.0, filter_order=1):
         if int(joint_count) != joint_count or joint_count < 1:
             raise ControllerError(f'joint_count must be a whole number >= 1, got '
                                   f'{joint_count!r}')
@@ -208,6 +216,14 @@ class PidRepetitive:
         self._e_line = FractionalDelayLine(self.history, n)
         self.diagnostics = np.zeros((3, n))
         self.joint_count = n
+        # Only where a corner is > 0: off, the step is today's, bit for bit.
+        self.velocity_filter = None
+        if np.any(np.asarray(derivative_filter_hz, float) != 0.0):
+            try:
+                self.velocity_filter = LowPass(derivative_filter_hz, self.sample_period, (n,),
+                                               filter_order)
+            except AbsmcError as error:
+                raise ControllerError(f'derivative filter: {error}') from None
         self.reset()
 
     def reset(self):
@@ -216,6 +232,8 @@ class PidRepetitive:
         self._e_line.reset()
         self._k = 0
         self._integral = np.zeros(self.joint_count)
+        if self.velocity_filter is not None:
+            self.velocity_filter.reset()
         self.diagnostics[:] = 0.0
 
     def learning_weight(self, k):
@@ -245,6 +263,8 @@ class PidRepetitive:
             Motor voltages u_k in V.
         """
         error = reference[0] - q
+        if self.velocity_filter is not None:
+            dq = self.velocity_filter.update(dq)
         if self.enabled:
             delayed = (self._v_line.read(self._v_offsets)
                        + self.learning_gain * self._e_line.read(self._e_offsets))

@@ -11,10 +11,17 @@ discretized exactly with x and u held over the sample::
 The held values are those at the start of the sample: x_{k-1} and u_{k-1}, the command
 actually applied over [t_{k-1}, t_k]. Channel 2 observes x2 = dq with
 phi2 = a*i - b*dq + c*sin(q); channel 3 observes x3 = i with phi3 = f(x) + g*u.
+
+Measured inputs (issue 12): optional low-pass filters on the measured dq and i before the
+recursion (x and phi then use the filtered values; D_hat = z + l*x would otherwise pass the
+measurement noise times l straight to the estimate), and an optional low-pass on D_hat
+itself. All off by default, which is the recursion above bit for bit.
 """
 
 import numpy as np
 
+from absmc_common.errors import AbsmcError
+from absmc_common.estimators import LowPass
 from absmc_common.motor_model import motor_parameters, MotorJointModel
 from absmc_common.parameters import Param, per_joint
 from ndo_observer.errors import NdoError
@@ -24,6 +31,13 @@ PARAMETERS = [
           '1/s', low=0.0),
     Param('gain_d3', [500.0], 'observer gain l3 of channel 3 (x3 = motor current), per joint',
           '1/s', low=0.0),
+    Param('velocity_filter_hz', [0.0], 'corner of the low-pass on the measured joint velocity '
+          'before the observer; 0: unfiltered, per joint', 'Hz', low=0.0),
+    Param('current_filter_hz', [0.0], 'corner of the low-pass on the measured motor current '
+          'before the observer; 0: unfiltered, per joint', 'Hz', low=0.0),
+    Param('estimate_filter_hz', [0.0], 'corner of the low-pass on the estimate D_hat (both '
+          'channels); 0: unfiltered, per joint', 'Hz', low=0.0),
+    Param('filter_order', 1, 'order of those filters (critically damped)', '', low=1, high=2),
 ] + motor_parameters('model')
 
 
@@ -38,9 +52,16 @@ class NonlinearDisturbanceObserver:
         Observer gains l2, l3 in 1/s; 0 switches a channel's estimate off (it stays 0).
     sample_period : float
         Ts in s.
+    velocity_filter_hz, current_filter_hz : array_like, shape (n,)
+        Corners in Hz of the low-pass on the measured dq and i; 0 (the default): none.
+    estimate_filter_hz : array_like, shape (n,)
+        Corner in Hz of the low-pass on D_hat (both channels); 0 (the default): none.
+    filter_order : {1, 2}
+        Order of those filters (absmc_common.estimators).
     """
 
-    def __init__(self, model, gain_d2, gain_d3, sample_period):
+    def __init__(self, model, gain_d2, gain_d3, sample_period, velocity_filter_hz=0.0,
+                 current_filter_hz=0.0, estimate_filter_hz=0.0, filter_order=1):
         n = model.joint_count
         self.model = model
         self.gains = np.vstack((np.broadcast_to(np.asarray(gain_d2, float), (n,)),
@@ -52,6 +73,21 @@ class NonlinearDisturbanceObserver:
         self.decay = np.exp(-self.gains * sample_period)
         self.z = None
         self._previous = None
+        # Filters exist only where a corner is > 0: off, the recursion is today's, bit for bit.
+        self.input_filters = [None, None]
+        self.estimate_filter = None
+        try:
+            for index, corner in enumerate((velocity_filter_hz, current_filter_hz)):
+                if np.any(np.asarray(corner, float) != 0.0):
+                    self.input_filters[index] = LowPass(corner, sample_period, (n,),
+                                                        filter_order)
+            if np.any(np.asarray(estimate_filter_hz, float) != 0.0):
+                corner = np.broadcast_to(np.asarray(estimate_filter_hz, float), (n,))
+                self.estimate_filter = LowPass(np.vstack((corner, corner)), sample_period,
+                                               (2, n), filter_order)
+        except AbsmcError as error:
+            raise NdoError(f'observer filters: {error}') from None
+        self._filtered = None
 
     @property
     def initialized(self):
@@ -63,13 +99,39 @@ class NonlinearDisturbanceObserver:
         """Number of joints n."""
         return self.model.joint_count
 
+    @property
+    def filtered(self):
+        """Whether an input or estimate filter is on."""
+        return self.estimate_filter is not None or self.input_filters != [None, None]
+
+    def _filter_inputs(self, dq, i, start):
+        values = []
+        for value, low_pass in zip((dq, i), self.input_filters):
+            if low_pass is not None:
+                if start:
+                    low_pass.reset(value)
+                value = low_pass.update(value)
+            values.append(value)
+        return values
+
     def reset(self, q, dq, i):
         """Start at sample 0 so that D_hat(0) = 0: z = -l*x(0)."""
         self.z = -self.gains * np.vstack((dq, i))
         self._previous = (np.array(q, float), np.array(dq, float), np.array(i, float))
+        if self.filtered:
+            self._filter_inputs(np.array(dq, float), np.array(i, float), True)
+            if self.estimate_filter is not None:
+                self.estimate_filter.reset(np.zeros((2, self.joint_count)))
+            self._filtered = np.zeros((2, self.joint_count))
 
     def estimate(self, dq, i):
-        """Current estimate (2, n): row 0 D2_hat in rad/s², row 1 D3_hat in A/s."""
+        """Current estimate (2, n): row 0 D2_hat in rad/s², row 1 D3_hat in A/s.
+
+        dq, i are x_k of the sample last given to reset() or update(). With a filter on,
+        that sample's filtered estimate is returned (the filters hold x_k already).
+        """
+        if self._filtered is not None:
+            return self._filtered.copy()
         return self.z + self.gains * np.vstack((dq, i))
 
     def update(self, q, dq, i, applied_command):
@@ -101,13 +163,25 @@ class NonlinearDisturbanceObserver:
         held_x = np.vstack((dq0, i0))
         held_phi = np.vstack((self.model.phi2(q0, dq0, i0), self.model.phi3(dq0, i0, u)))
         self.z = self.decay * self.z - (1.0 - self.decay) * (self.gains * held_x + held_phi)
+        if not self.filtered:
+            self._previous = (q, dq, i)
+            return self.estimate(dq, i)
+        dq, i = self._filter_inputs(dq, i, False)
         self._previous = (q, dq, i)
-        return self.estimate(dq, i)
+        estimate = self.z + self.gains * np.vstack((dq, i))
+        if self.estimate_filter is not None:
+            estimate = self.estimate_filter.update(estimate)
+        self._filtered = estimate
+        return estimate.copy()
 
 
 def build_observer(values, joint_count):
     """The NDO described by validated ndo_observer parameters (see PARAMETERS)."""
     model = MotorJointModel.from_parameters(values, 'model', joint_count)
+    filters = {key: per_joint(values.get(key, [0.0]), key, joint_count)
+               for key in ('velocity_filter_hz', 'current_filter_hz', 'estimate_filter_hz')}
+    # .get: the observer settings recorded with a run that predates the filters lack them.
     return NonlinearDisturbanceObserver(
         model, per_joint(values['gain_d2'], 'gain_d2', joint_count),
-        per_joint(values['gain_d3'], 'gain_d3', joint_count), values['sample_period'])
+        per_joint(values['gain_d3'], 'gain_d3', joint_count), values['sample_period'],
+        filter_order=values.get('filter_order', 1), **filters)
