@@ -11,3 +11,8 @@ def offline():
 def prepare():
     """``ros2 run absmc_bringup prepare``: :func:`absmc_bringup.prepare.main`."""
     return run_tool('prepare', 'absmc_bringup.prepare:main')
+
+
+def sweep():
+    """``ros2 run absmc_bringup sweep``: :func:`absmc_bringup.sweep.main`."""
+    return run_tool('sweep', 'absmc_bringup.sweep:main')
