@@ -33,6 +33,7 @@ setup(
             'offline = absmc_bringup.entry_points:offline',
             'recorder = absmc_bringup.recorder_node:main',
             'prepare = absmc_bringup.entry_points:prepare',
+            'sweep = absmc_bringup.entry_points:sweep',
             'graph_container = absmc_bringup.graph_container:main',
             'player = absmc_bringup.player_node:main',
         ],
