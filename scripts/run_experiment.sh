@@ -4,6 +4,7 @@
 #   scripts/run_experiment.sh SCENARIO [--controller C] [--mode lockstep|realtime]
 #                             [--layout processes|container] [--out DIR] [--no-record]
 #                             [--hosts plant=NS,control=NS[,recorder=NS]]
+#                             [--realism ideal|realistic] [--seed N]
 #
 # Every node is started with `ros2 run ... --ros-args --params-file DIR/params.yaml`: one
 # process per node (layout processes, the default), or the four control-loop nodes and the
@@ -14,6 +15,7 @@
 # --hosts runs arm_sim, the control nodes and the recorder in those network namespaces
 # (scripts/hosts.sh; DDS over UDPv4, discovery range SUBNET); in realtime mode a node on
 # another host than the plant that exits early is reported and the plant's watchdog holds.
+# --realism and --seed replace the scenario's realism profile and seed (README, Scenarios).
 # Results: DIR/bag (rosbag2, MCAP), DIR/metrics.json, DIR/params.yaml, DIR/logs/*.log.
 # Exit: 0 done; 1 a node or step failed; 2 bad input; 3 a run that is not valid (metrics
 # written, validity.ok false: out of physical range, watchdog held, cut); 130 interrupted.
@@ -21,7 +23,7 @@ set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 usage() {
-  sed -n '2,19p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+  sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
 }
 
 scenario=''
@@ -31,6 +33,8 @@ out=''
 layout=processes
 record=1
 hosts=''
+realism=''
+seed=''
 while [ $# -gt 0 ]; do
   case "$1" in
     --controller) controller=${2:?--controller needs a value}; shift 2 ;;
@@ -39,6 +43,8 @@ while [ $# -gt 0 ]; do
     --layout) layout=${2:?--layout needs a value}; shift 2 ;;
     --no-record) record=0; shift ;;
     --hosts) hosts=${2:?--hosts needs a value}; shift 2 ;;
+    --realism) realism=${2:?--realism needs a value}; shift 2 ;;
+    --seed) seed=${2:?--seed needs a value}; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     -*) echo "run_experiment: unknown option $1" >&2; usage >&2; exit 2 ;;
     *)
@@ -79,7 +85,7 @@ if [ -n "$hosts" ]; then
   hosts_environment
 fi
 
-label="$scenario${controller:+_$controller}${mode:+_$mode}"
+label="$scenario${controller:+_$controller}${mode:+_$mode}${realism:+_$realism}${seed:+_seed$seed}"
 out=${out:-"$root/results/$(basename "${label%.yaml}")"}
 mkdir -p "$out/logs"
 out=$(cd "$out" && pwd)
@@ -196,6 +202,10 @@ subscribers=$((2 + record))
 prepare_args=(--scenario "$scenario" --out "$out" --wait-for-subscribers "$subscribers")
 [ -n "$controller" ] && prepare_args+=(--controller "$controller")
 [ -n "$mode" ] && prepare_args+=(--mode "$mode")
+realism_args=()
+[ -n "$realism" ] && realism_args+=(--realism "$realism")
+[ -n "$seed" ] && realism_args+=(--seed "$seed")
+prepare_args+=("${realism_args[@]}")
 code=0
 info=$(ros2 run absmc_bringup prepare "${prepare_args[@]}") || code=$?
 interrupted_in 130 "$code"
@@ -205,7 +215,8 @@ fi
 value() { printf '%s\n' "$info" | sed -n "s/^$1=//p"; }
 params=$(value params)
 duration=$(value duration)
-echo "run_experiment: $(value scenario) with $(value controller), $(value mode), ${duration} s"
+echo "run_experiment: $(value scenario) with $(value controller), $(value mode), ${duration} s," \
+  "realism $(value realism) (seed $(value seed))"
 echo "run_experiment: results in $out"
 
 if [ "$layout" = container ]; then
@@ -286,7 +297,8 @@ if [ "$record" = 1 ] || [ "${record_in_container:-0}" = 1 ]; then
   # runs whatever the tool does with it (as a foreground command, bash would pass the
   # Ctrl-C on only if the tool died of it).
   (trap - INT QUIT; exec ros2 run absmc_analysis bag_metrics "$out/bag" --scenario \
-    "$scenario" ${controller:+--controller "$controller"} --out "$out/metrics.json") &
+    "$scenario" ${controller:+--controller "$controller"} "${realism_args[@]}" \
+    --out "$out/metrics.json") &
   pids[bag_metrics]=$!
   wait "${pids[bag_metrics]}" || code=$?
   unset 'pids[bag_metrics]'

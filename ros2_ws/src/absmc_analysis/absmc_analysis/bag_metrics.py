@@ -232,19 +232,26 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
     return document
 
 
-def _scenario_defaults(name_or_path):
-    """(name, evaluation_start, controller, experiment) of a scenario, via absmc_bringup."""
+def _scenario_defaults(name_or_path, realism=None, seed=None):
+    """(name, evaluation_start, controller, experiment, realism) of a scenario.
+
+    Via absmc_bringup; realism is the document of a scenario whose plant is not the ideal
+    one as written (absmc_bringup.realism), else None.
+    """
     try:
         from absmc_bringup.scenario import Scenario
     except ImportError:
-        return name_or_path, None, None, None
-    scenario = Scenario.load(name_or_path)
+        return name_or_path, None, None, None, None
+    scenario = Scenario.load(name_or_path, realism, seed)
     return (scenario.name, scenario.experiment['evaluation_start'], scenario.controller_type,
-            scenario.experiment)
+            scenario.experiment,
+            None if scenario.realism.ideal else scenario.realism.document())
 
 
 def main(argv=None):
-    """``bag_metrics BAG [--scenario S] [--controller C] [--evaluation-start T] [--out F]``.
+    """``bag_metrics BAG [--scenario S] [--controller C] [--evaluation-start T] [--out F]``
+
+    ``--realism P`` and ``--seed N`` (the run's, as given to prepare) record the realism.
 
     Exit code 0; 2 for an error (one line); 3 when the document says the run is not valid
     (written all the same); 130 after Ctrl-C (one line, no traceback).
@@ -272,12 +279,15 @@ def _main(argv):
     parser.add_argument('--controller', help="controller type (default: the scenario's)")
     parser.add_argument('--evaluation-start', type=float,
                         help='start of the evaluation window in s (default: from the scenario)')
+    parser.add_argument('--realism', help="the run's realism profile (prepare's --realism)")
+    parser.add_argument('--seed', type=int, help="the run's seed (prepare's --seed)")
     parser.add_argument('--out', help='write the metrics document to this JSON file')
     args = parser.parse_args(argv)
     try:
-        name, start, controller, experiment = args.scenario, None, None, None
+        name, start, controller, experiment, realism = args.scenario, None, None, None, None
         if args.scenario:
-            name, start, controller, experiment = _scenario_defaults(args.scenario)
+            name, start, controller, experiment, realism = _scenario_defaults(
+                args.scenario, args.realism, args.seed)
         if args.evaluation_start is not None:
             start = args.evaluation_start
         if start is None:
@@ -288,6 +298,8 @@ def _main(argv):
             warnings.simplefilter('ignore')     # reported below, once, on one line each
             document = metrics_from_bag(args.bag, start, name, controller,
                                         experiment=experiment)
+        if realism is not None:
+            document['realism'] = realism
     except AbsmcError as error:
         print(f'bag_metrics: error: {error}', file=sys.stderr)
         return 2

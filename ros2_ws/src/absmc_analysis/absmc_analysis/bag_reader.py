@@ -36,6 +36,11 @@ length than one value per joint, a non-finite value, undecodable: a stray publis
 left out with a warning, and a stray command cannot shift the others. In a realtime run
 (alignment by log time) /joint_states and /motor_states must agree but for a run cut inside
 its last sample (trimmed, with a warning); an error after a warning carries the warning.
+
+A realistic plant (its sensors not ideal) also publishes its true state on
+graph.TOPIC_TRUE_JOINT_STATES and TOPIC_TRUE_MOTOR_STATES: when the bag has them, the
+trace's position, velocity and current are the truth (matched to the samples by stamp),
+which the metrics evaluate, and what the sensors reported is kept as ``measured_*``.
 """
 
 import dataclasses
@@ -72,12 +77,15 @@ TOPIC_CONTROLLER_DIAGNOSTICS = graph.TOPIC_CONTROLLER_DIAGNOSTICS
 TOPIC_LEFT_EE_POSE = graph.TOPIC_LEFT_EE_POSE
 TOPIC_RIGHT_EE_POSE = graph.TOPIC_RIGHT_EE_POSE
 TOPIC_EE_REFERENCE = graph.TOPIC_EE_REFERENCE
+TOPIC_TRUE_JOINT_STATES = graph.TOPIC_TRUE_JOINT_STATES
+TOPIC_TRUE_MOTOR_STATES = graph.TOPIC_TRUE_MOTOR_STATES
 
 # What read_trace needs, and what it uses when present.
 TRACE_REQUIRED_TOPICS = (TOPIC_JOINT_STATES, TOPIC_MOTOR_STATES, TOPIC_REFERENCE,
                          TOPIC_COMMANDS, TOPIC_TRUE_DISTURBANCES)
 TRACE_OPTIONAL_TOPICS = (TOPIC_ESTIMATED_DISTURBANCES, TOPIC_CONTROLLER_DIAGNOSTICS,
-                         TOPIC_LEFT_EE_POSE, TOPIC_RIGHT_EE_POSE, TOPIC_EE_REFERENCE)
+                         TOPIC_LEFT_EE_POSE, TOPIC_RIGHT_EE_POSE, TOPIC_EE_REFERENCE,
+                         TOPIC_TRUE_JOINT_STATES, TOPIC_TRUE_MOTOR_STATES)
 
 _MCAP_MAGIC = b'\x89MCAP0\r\n'
 _NS_PER_S = 1_000_000_000
@@ -881,7 +889,8 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignmen
     -------
     Trace
         time (s) from the /joint_states stamps; position, velocity from /joint_states;
-        current from /motor_states [0]; reference, command, true disturbance; the estimated
+        current from /motor_states [0] (from the ground-truth topics when recorded, the
+        measurement then in ``measured_*``); reference, command, true disturbance; the estimated
         disturbance and the diagnostics when recorded (else None), diagnostic labels from
         the first layout label (comma-separated, as the controller node writes it).
 
@@ -895,9 +904,50 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignmen
         data = read_bag(path, TRACE_REQUIRED_TOPICS + TRACE_OPTIONAL_TOPICS,
                         required=TRACE_REQUIRED_TOPICS)
     try:
-        return _read_trace(path, scenario, controller, max_tail, data, alignment)
+        return _with_truth(data, _read_trace(path, scenario, controller, max_tail, data,
+                                             alignment))
     except AnalysisError as error:
         raise with_warnings(error, data.warnings) from None
+
+
+def _with_truth(data, trace):
+    """The trace with the true state of the ground-truth topics, when the bag has them.
+
+    The sensors' values move to ``measured_*``. The true joint states are matched to the
+    trace's samples by stamp; the true motor states pair with them by order, as arm_sim
+    publishes the two together (as /joint_states and /motor_states).
+    """
+    present = [t for t in (TOPIC_TRUE_JOINT_STATES, TOPIC_TRUE_MOTOR_STATES) if t in data]
+    if not present:
+        return trace
+    if len(present) == 1:
+        other = ({TOPIC_TRUE_JOINT_STATES, TOPIC_TRUE_MOTOR_STATES} - set(present)).pop()
+        raise AnalysisError(f'the bag has {present[0]} but not {other}: the true state needs '
+                            'both')
+    truth = data[TOPIC_TRUE_JOINT_STATES]
+    names = list(trace.joint_names)
+    if list(truth.names) != names:
+        raise AnalysisError(f'{TOPIC_TRUE_JOINT_STATES} names the joints {list(truth.names)}, '
+                            f'{TOPIC_JOINT_STATES} {names}: expected the same joints')
+    k = trace.time.size
+    stamps = data[TOPIC_JOINT_STATES].fields['stamp_ns'][:k]
+    motors = _per_sample(data, TOPIC_TRUE_MOTOR_STATES, (2, len(names)), 'quantity 2 x joint')
+    paired = min(len(truth), motors.shape[0])
+    true_stamps = truth.fields['stamp_ns'][:paired]
+    index = np.minimum(np.searchsorted(true_stamps, stamps), max(paired - 1, 0))
+    found = true_stamps[index] == stamps if paired else np.zeros(k, bool)
+    if not found.all():
+        i = int(np.argmin(found))
+        raise AnalysisError(
+            f'{TOPIC_TRUE_JOINT_STATES} (with {TOPIC_TRUE_MOTOR_STATES}) has no message for '
+            f'the sample at {stamps[i] * 1e-9:.9f} s (message {i} of {TOPIC_JOINT_STATES}): '
+            'the true state cannot be evaluated')
+    trace.measured_position, trace.measured_velocity, trace.measured_current = (
+        trace.position, trace.velocity, trace.current)
+    trace.position = truth.fields['position'][index]
+    trace.velocity = truth.fields['velocity'][index]
+    trace.current = motors[index, 0, :].copy()
+    return trace
 
 
 def _read_trace(path, scenario, controller, max_tail, data, alignment):

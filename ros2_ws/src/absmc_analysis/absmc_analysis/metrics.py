@@ -55,7 +55,8 @@ _TRACE_KEYS = ('time', 'joint_names', 'position', 'velocity', 'current', 'refere
                'command', 'true_disturbance', 'diagnostic_labels', 'scenario', 'controller')
 # Optional arrays, saved and loaded when present.
 _OPTIONAL_KEYS = ('estimated_disturbance', 'diagnostics', 'ee_position', 'ee_reference',
-                  'wrist_wrench', 'box_pose', 'box_closure_wrench', 'box_closure_error')
+                  'wrist_wrench', 'box_pose', 'box_closure_wrench', 'box_closure_error',
+                  'measured_position', 'measured_velocity', 'measured_current')
 
 
 @dataclass
@@ -95,6 +96,10 @@ class Trace:
         right flange, world frame).
     box_closure_error : ndarray, shape (K, 2) or None
         Carried box: drift of the right hand's weld, position (m) and angle (rad).
+    measured_position, measured_velocity, measured_current : ndarray, shape (K, n) or None
+        What the sensors reported (rad, rad/s, A), what the observer and controller saw,
+        when it differs from the truth (a realistic plant); position, velocity and current
+        are then the true state, which the metrics evaluate. None with ideal sensors.
     """
 
     time: np.ndarray
@@ -116,6 +121,9 @@ class Trace:
     box_pose: np.ndarray = None
     box_closure_wrench: np.ndarray = None
     box_closure_error: np.ndarray = None
+    measured_position: np.ndarray = None
+    measured_velocity: np.ndarray = None
+    measured_current: np.ndarray = None
 
     def save(self, path):
         """Write the trace as a compressed .npz file."""

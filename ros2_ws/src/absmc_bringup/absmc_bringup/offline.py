@@ -2,11 +2,14 @@
 
 Step order per sample k (``shared/spec/graph.md``):
 
-1. the plant gives x_k at t_k = k*Ts;
-2. the observer updates from x_k and u_{k-1} (the command applied over the last sample);
+1. the plant gives x_k at t_k = k*Ts, and its sensors' measurement y_k of it;
+2. the observer updates from y_k and u_{k-1} (the command applied over the last sample);
 3. the trajectory gives the reference for t_k;
-4. the controller computes u_k from x_k, the reference and D_hat_k;
+4. the controller computes u_k from y_k, the reference and D_hat_k;
 5. the plant applies u_k over [t_k, t_k+1].
+
+The trace keeps the true state x_k (the metrics evaluate it) and, when the sensors are not
+ideal, the measurement beside it (``measured_*``). With ideal sensors y_k is x_k bit for bit.
 
 With the dual-arm plant the trace also records, at sample k (before step 5, so nothing
 changes the run), each end effector's position in its arm's base frame, the wrist
@@ -15,7 +18,8 @@ trajectory (one that has ``cartesian_sample(t)``) the end-effector references.
 
 Usage::
 
-    ros2 run absmc_bringup offline --scenario paper_sim [--controller pid_rc] --out DIR
+    ros2 run absmc_bringup offline paper_sim [--controller pid_rc] [--realism realistic]
+        [--seed N] --out DIR
 """
 
 import argparse
@@ -31,6 +35,7 @@ from absmc_analysis.bag_metrics import plant_status_warnings, write_document
 from absmc_analysis.metrics import ARM_METRIC_UNITS, ARM_SIDES, BOX_METRIC_UNITS
 from absmc_analysis.metrics import compute_metrics, format_summary, METRIC_UNITS, Trace
 from absmc_bringup.errors import BringupError
+from absmc_bringup.realism import add_realism_arguments
 from absmc_bringup.scenario import close_cores, Scenario
 from absmc_common import graph
 from absmc_common.cli import interrupted
@@ -71,14 +76,16 @@ def run(scenario, controller_type=None):
         close_cores(cores)
         raise
     time, state, reference, command, truth, estimate, diagnostics = (
-        arrays[key] for key in shapes)
+        arrays[key] for key in _JOINT_FIELDS)
+    measured = arrays.get('measured')
     recorder = _CartesianRecorder(plant, trajectory, {key: arrays[key] for key in cartesian})
 
-    q, dq, i = plant.state
+    q, dq, i = plant.measured_state
     observer.reset(q, dq, i)
     applied = np.zeros(n)
     for k in range(steps):
-        q, dq, i = plant.state
+        sensed = plant.measured_state
+        q, dq, i = sensed
         t = ns_to_s(plant.time_ns)
         d_hat = observer.estimate(dq, i) if k == 0 else observer.update(q, dq, i, applied)
         ref = trajectory.sample(t)
@@ -87,6 +94,8 @@ def run(scenario, controller_type=None):
             raise BringupError(f'controller produced a non-finite command {u!r} at t = {t} s')
         time[k] = t
         state[k] = plant.state
+        if measured is not None:
+            measured[k] = sensed
         reference[k] = ref
         command[k] = u
         truth[k] = plant.true_disturbance()
@@ -101,6 +110,9 @@ def run(scenario, controller_type=None):
                   diagnostics=diagnostics, diagnostic_labels=labels, scenario=scenario.name,
                   controller=controller_type or scenario.controller_type,
                   **recorder.arrays())
+    if measured is not None:
+        trace.measured_position, trace.measured_velocity, trace.measured_current = (
+            measured[:, 0], measured[:, 1], measured[:, 2])
     # The plant's counters, as arm_sim publishes them (no strays or watchdog offline).
     trace.plant_status = offline_plant_status(plant)
     return trace
@@ -134,13 +146,22 @@ def available_memory():
         return None
 
 
+# The joint arrays every run has, in run()'s order.
+_JOINT_FIELDS = ('time', 'state', 'reference', 'command', 'truth', 'estimate', 'diagnostics')
+
+
 def trace_shapes(cores, steps, joint_count):
-    """Shapes of a run's trace arrays: (joint arrays, Cartesian arrays), field -> shape."""
+    """Shapes of a run's trace arrays: (joint arrays, Cartesian arrays), field -> shape.
+
+    The joint arrays include ``measured`` (K, 3, n) when the plant's sensors are not ideal.
+    """
     labels = cores.controller.DIAGNOSTIC_LABELS
     n = joint_count
     shapes = {'time': (steps,), 'state': (steps, 3, n), 'reference': (steps, 4, n),
               'command': (steps, n), 'truth': (steps, 2, n), 'estimate': (steps, 2, n),
               'diagnostics': (steps, len(labels), n)}
+    if not cores.plant.sensors_ideal:
+        shapes['measured'] = (steps, 3, n)
     return shapes, _CartesianRecorder.shapes(cores.plant, cores.trajectory, steps)
 
 
@@ -261,6 +282,10 @@ def metrics_document(trace, scenario, source):
     status = getattr(trace, 'plant_status', None)
     if status is not None:
         result.update(plant_status_document(status))
+    # A realistic run says how its plant differs from the nominal one (an ideal run's
+    # document is unchanged).
+    if not scenario.realism.ideal:
+        result['realism'] = scenario.realism.document()
     return result
 
 
@@ -277,13 +302,18 @@ def write_results(trace, scenario, out_dir, source='offline'):
 def main(argv=None):
     parser = argparse.ArgumentParser(
         prog='offline', description='Run a scenario with the cores in one process, no ROS.')
-    parser.add_argument('--scenario', required=True, help='built-in scenario name or a path')
+    parser.add_argument('scenario_name', nargs='?', metavar='SCENARIO',
+                        help='built-in scenario name or a path (or --scenario)')
+    parser.add_argument('--scenario', help='built-in scenario name or a path')
     parser.add_argument('--controller', choices=CONTROLLER_TYPES,
                         help="override the scenario's controller")
+    add_realism_arguments(parser)
     parser.add_argument('--out', required=True, help='directory for metrics.json, trace.npz')
     args = parser.parse_args(argv)
+    if (args.scenario is None) == (args.scenario_name is None):
+        parser.error('expected one scenario: SCENARIO or --scenario')
     try:
-        scenario = Scenario.load(args.scenario)
+        scenario = Scenario.load(args.scenario or args.scenario_name, args.realism, args.seed)
         trace = run(scenario, args.controller)
         document = write_results(trace, scenario, args.out)
     except AbsmcError as error:

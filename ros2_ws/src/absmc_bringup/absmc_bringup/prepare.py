@@ -10,7 +10,11 @@ so is a run too long for bag_metrics to read back in the memory available::
     ros2 run absmc_bringup prepare --scenario paper_sim --controller pid_rc \\
         --mode lockstep --out results/run1
 
-It prints ``key=value`` lines (duration, evaluation start, controller) for the script.
+It prints ``key=value`` lines (duration, evaluation start, controller, realism profile and
+seed) for the script. ``--realism PROFILE`` and ``--seed N`` set the scenario's realism
+(absmc_bringup.realism); when the plant's sensors are not ideal, params.yaml also holds a
+``recorder`` section whose ``topics`` add the ground-truth topics, so the recorder's start
+gate waits for them and the bag holds the truth of every sample.
 """
 
 import argparse
@@ -19,14 +23,22 @@ import sys
 
 from absmc_bringup.errors import BringupError
 from absmc_bringup.offline import available_memory, trace_bytes, trace_shapes
+from absmc_bringup.realism import add_realism_arguments
 from absmc_bringup.scenario import close_cores, Scenario
 from absmc_common import graph
 from absmc_common.errors import AbsmcError
 from absmc_controller.controllers import CONTROLLER_TYPES
 
 
-def prepare(scenario_name, out_dir, controller=None, mode=None, wait_for_subscribers=None):
+# The recorder's topics for a plant whose sensors are not ideal: the truth is waited for.
+TRUTH_TOPICS = [graph.TOPIC_TRUE_JOINT_STATES, graph.TOPIC_TRUE_MOTOR_STATES]
+
+
+def prepare(scenario_name, out_dir, controller=None, mode=None, wait_for_subscribers=None,
+            realism=None, seed=None):
     """Validate the scenario with overrides and write ``out_dir/params.yaml``.
+
+    ``realism`` (profile) and ``seed`` replace the scenario's realism section's.
 
     Returns
     -------
@@ -40,10 +52,11 @@ def prepare(scenario_name, out_dir, controller=None, mode=None, wait_for_subscri
         overrides['/**'] = {'mode': mode}
     if wait_for_subscribers is not None:
         overrides[graph.NODE_ARM_SIM] = {'wait_for_subscribers': wait_for_subscribers}
-    scenario = Scenario.load(scenario_name).with_overrides(overrides)
+    scenario = Scenario.load(scenario_name, realism, seed).with_overrides(overrides)
     cores = scenario.build_cores()
     try:
         shapes, cartesian = trace_shapes(cores, scenario.samples, len(scenario.joint_names))
+        sensors_ideal = cores.plant.sensors_ideal
     finally:
         close_cores(cores)
     # The graph streams, but bag_metrics and report read the whole run back: a run they
@@ -58,7 +71,12 @@ def prepare(scenario_name, out_dir, controller=None, mode=None, wait_for_subscri
             f'({available / 2**30:.3g} GiB) are available')
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    scenario.write_parameter_file(out / 'params.yaml')
+    # Imported here: the recorder node needs rclpy, the rest of prepare does not.
+    extra = {}
+    if not sensors_ideal:
+        from absmc_bringup.recorder_node import DEFAULT_TOPICS
+        extra[graph.NODE_RECORDER] = {'topics': DEFAULT_TOPICS + TRUTH_TOPICS}
+    scenario.write_parameter_file(out / 'params.yaml', extra_sections=extra)
     return scenario
 
 
@@ -69,11 +87,12 @@ def main(argv=None):
     parser.add_argument('--mode', choices=('lockstep', 'realtime'))
     parser.add_argument('--wait-for-subscribers', type=int, default=None,
                         help='/joint_states subscribers arm_sim waits for before sample 0')
+    add_realism_arguments(parser)
     parser.add_argument('--out', required=True, help='run directory')
     args = parser.parse_args(argv)
     try:
         scenario = prepare(args.scenario, args.out, args.controller, args.mode,
-                           args.wait_for_subscribers)
+                           args.wait_for_subscribers, args.realism, args.seed)
     except AbsmcError as error:
         print(f'prepare: error: {error}', file=sys.stderr)
         return 2
@@ -82,6 +101,8 @@ def main(argv=None):
     print(f'mode={scenario.nodes[graph.NODE_ARM_SIM]["mode"]}')
     print(f'duration={scenario.duration}')
     print(f'evaluation_start={scenario.experiment["evaluation_start"]}')
+    print(f'realism={scenario.realism.profile}')
+    print(f'seed={scenario.realism.seed}')
     print(f'params={Path(args.out) / "params.yaml"}')
     return 0
 

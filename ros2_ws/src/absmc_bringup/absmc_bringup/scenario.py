@@ -4,7 +4,10 @@ A scenario is a ROS 2 parameter file keyed by node name (``arm_sim``, ``ndo_obse
 ``trajectory_gen``, ``absmc_controller``, plus ``/**`` for the shared parameters), with one
 extra section, ``experiment``, read by the runners and the analysis. The nodes read their
 own section when started with ``--ros-args --params-file``; the offline runner reads them
-all, through the same parameter lists, so both refuse the same mistakes.
+all, through the same parameter lists, so both refuse the same mistakes. An optional
+section ``realism`` (:mod:`absmc_bringup.realism`) turns the plant into a realistic one:
+it rewrites the ``arm_sim`` section only, before any node sees it (the runners write the
+result into the run's parameter file).
 
 Every node section and ``experiment`` must be present (an empty ``ros__parameters: {}``
 takes the defaults on purpose); ``/**`` is optional. Before anything runs, the runners also
@@ -18,6 +21,7 @@ from pathlib import Path
 
 import yaml
 
+from absmc_bringup import realism as realism_section
 from absmc_bringup.errors import BringupError
 from absmc_common import graph
 from absmc_common.errors import AbsmcError
@@ -111,13 +115,15 @@ class Scenario:
         Node name -> validated parameters (shared ones included).
     experiment : dict
         Validated ``experiment`` section.
+    realism : absmc_bringup.realism.Realism
+        The resolved ``realism`` section; ``nodes['arm_sim']`` already holds its values.
     """
 
-    def __init__(self, path, sections):
+    def __init__(self, path, sections, realism=None, seed=None):
         self.path = Path(path)
         self.name = self.path.stem
         where = f'{self.path}: '
-        known = set(NODE_PARAMETERS) | {'/**', graph.SECTION_EXPERIMENT}
+        known = set(NODE_PARAMETERS) | {'/**', graph.SECTION_EXPERIMENT, realism_section.SECTION}
         unknown = sorted(set(sections) - known)
         if unknown:
             raise BringupError(f'{where}unknown section {unknown[0]!r}; expected one of: '
@@ -145,7 +151,28 @@ class Scenario:
             raise BringupError(str(error)) from None
         self._check_shared(where)
         self._check_run_length(where)
+        self._apply_realism(sections, where, realism, seed)
         self._sections = sections
+        self._realism_options = (realism, seed)
+
+    def _apply_realism(self, sections, where, profile, seed):
+        """Resolve the realism section (and the command line's profile and seed) into arm_sim."""
+        arm = graph.NODE_ARM_SIM
+        self.realism = realism_section.resolve(
+            sections.get(realism_section.SECTION, {}), self.nodes[arm], self.joint_names,
+            arm_sim.config.PARAMETERS, f'{where}{realism_section.SECTION}: ', profile, seed)
+        if not self.realism.arm_sim_values:
+            return
+        values = dict(sections.get('/**', {}))
+        values.update(sections.get(arm, {}))
+        values.pop('use_sim_time', None)
+        values.update(self.realism.arm_sim_values)
+        try:
+            self.nodes[arm] = validate(graph.COMMON_PARAMETERS + NODE_PARAMETERS[arm], values,
+                                       f'{where}{arm} (realism profile '
+                                       f'{self.realism.profile}): ')
+        except ParameterError as error:
+            raise BringupError(str(error)) from None
 
     def _check_shared(self, where):
         """The shared parameters agree across nodes; joint names are usable."""
@@ -185,14 +212,18 @@ class Scenario:
                 'runners need a bounded run (0, "until stopped", is for arm_sim_node alone)')
 
     @classmethod
-    def load(cls, name_or_path):
-        """Find, read and validate a scenario (see :func:`find_scenario`)."""
+    def load(cls, name_or_path, realism=None, seed=None):
+        """Find, read and validate a scenario (see :func:`find_scenario`).
+
+        ``realism`` (a profile name) and ``seed`` replace the realism section's
+        (absmc_bringup.realism), as ``--realism`` and ``--seed`` on the runners.
+        """
         path = find_scenario(name_or_path)
         try:
             sections = read_parameter_file(path)
         except ParameterError as error:
             raise BringupError(str(error)) from None
-        return cls(path, sections)
+        return cls(path, sections, realism, seed)
 
     @property
     def joint_names(self):
@@ -271,17 +302,20 @@ class Scenario:
         sections = {node: dict(values) for node, values in self._sections.items()}
         for node, values in overrides.items():
             sections.setdefault(node, {}).update(values)
-        return Scenario(self.path, sections)
+        return Scenario(self.path, sections, *self._realism_options)
 
-    def write_parameter_file(self, path, use_sim_time=True):
+    def write_parameter_file(self, path, use_sim_time=True, extra_sections=None):
         """Write every node's complete, validated parameters as one ROS 2 parameter file.
 
         Integers given for doubles are written as doubles, so the nodes accept the file.
+        ``extra_sections`` ({node: {name: value}}) adds sections of other nodes (the
+        recorder's).
         """
         sections = {}
         for node, values in self.nodes.items():
             sections[node] = dict(values, use_sim_time=use_sim_time)
         sections[graph.SECTION_EXPERIMENT] = dict(self.experiment)
+        sections.update(extra_sections or {})
         with open(path, 'w', encoding='utf-8') as stream:
             yaml.safe_dump(to_parameter_file(sections), stream, default_flow_style=None,
                            sort_keys=False)
