@@ -161,6 +161,14 @@ def test_help_and_unsupported_verb(prefix):
     assert ros2(prefix, '--help').returncode == 0
     run_help = ros2(prefix, 'run', '--help')
     assert run_help.returncode == 0 and 'usage: ros2 run' in run_help.stdout
-    unsupported = ros2(prefix, 'topic', 'list')
+    unsupported = ros2(prefix, 'launch', 'demo_pkg', 'x.launch.py')
     assert unsupported.returncode == 2
+    assert len(unsupported.stderr.splitlines()) == 1
     assert 'run' in unsupported.stderr and 'docker/Dockerfile' in unsupported.stderr
+    # a verb it has, with a sub-verb it has not: one line naming the sub-verbs it has
+    sub_verb = ros2(prefix, 'topic', 'pub', '/x', 'std_msgs/msg/String')
+    assert sub_verb.returncode == 2
+    assert sub_verb.stderr.splitlines() == [
+        "ros2: 'topic pub' is not provided by this project's fallback ros2, which implements "
+        'only: list, info, echo, hz. For the full ROS 2 CLI use the Docker image '
+        '(docker/Dockerfile), or install ros2cli and source it before scripts/env.sh.']
