@@ -185,3 +185,23 @@ def test_adaptive_gain_bounds_the_error_of_a_disturbance_three_times_the_design(
     assert adapted < 1.5 * nominal
     window = slice(2000, None)
     assert gain[window].min() > 6.0 and gain.max() <= 100.0     # grew, within projection
+
+
+def test_noise_winds_the_adaptive_gain_up_unless_filtered_and_dead_zoned_above_it():
+    """Spec: eps must sit above the ripple of s3. With 0.02 A of current noise the default
+    eps = 5 mA lets the noise drive Delta3 to its bound (2026-12-16: mean 100 A/s over
+    t >= 2 s, TV(u) 128 V/s); order-2 filters at 100 Hz and eps = 50 mA keep it off the
+    bound (mean 32 A/s, TV(u) 9 V/s)."""
+    disturbance = ('joint_1 d3 sine amplitude=0.018 omega=1',)
+    results = {}
+    for eps, corner in ((0.005, 0.0), (0.05, 100.0)):
+        gain = AdaptiveGain([6.0], [2000.0], [0.5], [eps], [1.0], [100.0], TS)
+        controller = BacksteppingSlidingMode(
+            MODEL, 50.0, 50.0, 150.0, 0.0, 0.5, 6.0, 0.05, use_observer=False,
+            adaptive_delta3=gain, velocity_filter_hz=corner, current_filter_hz=corner,
+            filter_order=2, sample_period=TS)
+        _, tv, gains = closed_loop(controller, disturbance, noise=(0.01, 0.02))
+        results[eps] = tv, gains[2000:].mean()
+    assert results[0.005][1] > 95.0
+    assert results[0.05][1] < 60.0
+    assert results[0.05][0] < results[0.005][0] / 5.0
