@@ -4,10 +4,14 @@ import numpy as np
 
 from absmc_common.motor_model import motor_parameters, MotorJointModel
 from absmc_common.parameters import Param, per_joint
+from absmc_common.resources import Closing
 from arm_sim import robot_model
 from arm_sim.disturbances import DisturbanceSet
+from arm_sim.drive import PowerStage
 from arm_sim.errors import ArmSimError
+from arm_sim.friction import JointFriction
 from arm_sim.plant import AnalyticJointPlant, DriveLimits, LIMIT_ACTIONS
+from arm_sim.sensors import encoder_resolution, Sensors, VELOCITY_SOURCES
 
 # 'pybullet_single_link': eq. (1) with the mechanics integrated by PyBullet
 # (arm_sim.pybullet_plant), same parameters and interface as 'analytic'.
@@ -68,6 +72,43 @@ PARAMETERS = (
               'midway between the tool flanges of the initial posture (plant_type dual_arm)',
               'm', low=1e-6),
     ]
+    # The realistic plant (docs/robot.md "Realistic plant"); every default is off, the
+    # ideal plant.
+    + [
+        Param('friction.coulomb', [0.0], 'Coulomb friction torque at the joint, per joint; '
+              '0: viscous friction only', 'N*m', low=0.0),
+        Param('friction.breakaway', [0.0], 'breakaway (static) friction torque, per joint, '
+              '>= friction.coulomb; 0: equal to friction.coulomb', 'N*m', low=0.0),
+        Param('friction.stribeck_velocity', [0.0], 'Stribeck velocity: the friction falls '
+              'from breakaway to Coulomb as exp(-(dq/vs)^2), per joint; 0: no Stribeck drop',
+              'rad/s', low=0.0),
+        Param('drive.supply_voltage', [0.0], "the drive's supply: applied voltages are "
+              'clamped to +-supply, per joint; 0: no saturation', 'V', low=0.0),
+        Param('drive.peak_current', [0.0], "the drive's current limit by voltage foldback, "
+              'per joint; 0: none', 'A', low=0.0),
+        Param('drive.slew_rate', [0.0], 'largest rate of change of the applied voltage, per '
+              'joint; 0: none', 'V/s', low=0.0),
+        Param('drive.command_delay', 0, 'the drive applies the command of this many samples '
+              'ago', 'samples', low=0, high=1000),
+        Param('sensor.encoder_counts', [0.0], 'encoder counts per MOTOR revolution, per '
+              'joint: joint-side resolution 2*pi/(counts*motor.gear_ratio); 0: exact '
+              'position', 'counts', low=0.0),
+        Param('sensor.velocity_source', 'true', 'reported velocity: true = the true '
+              'velocity; difference = backward difference of the encoder position, '
+              'low-passed (sensor.velocity_filter_hz)', choices=VELOCITY_SOURCES),
+        Param('sensor.velocity_filter_hz', 0.0, 'corner of the first-order low-pass of the '
+              'differenced velocity; 0: unfiltered', 'Hz', low=0.0),
+        Param('sensor.current_noise', [0.0], 'standard deviation of the current-sensor '
+              'noise, per joint', 'A', low=0.0),
+        Param('sensor.current_full_scale', [0.0], "range +-FS of the current sensor's ADC, "
+              'per joint (needed when sensor.current_adc_bits > 0)', 'A', low=0.0),
+        Param('sensor.current_adc_bits', 0, "resolution of the current sensor's ADC; 0: no "
+              'quantisation', 'bits', low=0, high=32),
+        Param('sensor.delay', 0, 'measurement delay: every reported value is that of this '
+              'many samples ago', 'samples', low=0, high=1000),
+        Param('seed', 0, 'seed of every random element of the plant (numpy SeedSequence, '
+              'one child per element)', '', low=0),
+    ]
 )
 
 
@@ -92,12 +133,13 @@ def build_plant(values, joint_names, period_ns):
     if plant_type not in PLANT_TYPES:
         raise ArmSimError(f'unknown plant_type {plant_type!r}; expected one of: '
                           + ', '.join(PLANT_TYPES))
+    friction = joint_friction(values, n)
     if plant_type == 'dual_arm':
         # Imported here: only the multibody plants need pybullet.
         from arm_sim.dual_arm_plant import build_dual_arm_plant
-        plant = build_dual_arm_plant(values, joint_names, period_ns)
+        plant = build_dual_arm_plant(values, joint_names, period_ns, friction)
         plant.drive = drive_limits(values, plant.model, n, plant.joint_limits)
-        return plant
+        return _realistic(plant, values, period_ns)
     model = MotorJointModel.from_parameters(values, 'motor', n)
     disturbances = DisturbanceSet(joint_names, values['disturbances'])
     if plant_type == 'pybullet_single_link':
@@ -108,8 +150,54 @@ def build_plant(values, joint_names, period_ns):
         plant_class = AnalyticJointPlant
     plant = plant_class(model, disturbances, initial_state(values, n), period_ns,
                         substeps=values['substeps'],
-                        inertia=per_joint(values['motor.Mt'], 'motor.Mt', n))
+                        inertia=per_joint(values['motor.Mt'], 'motor.Mt', n), friction=friction)
     plant.drive = drive_limits(values, model, n)
+    return _realistic(plant, values, period_ns)
+
+
+def joint_friction(values, joint_count):
+    """The JointFriction of the friction.* parameters, or None when it is off (all 0)."""
+    friction = JointFriction(*(per_joint(values[key], key, joint_count) for key in (
+        'friction.coulomb', 'friction.breakaway', 'friction.stribeck_velocity')))
+    return friction if friction.enabled else None
+
+
+def power_stage(values, model, joint_count, period):
+    """The PowerStage of the drive.* parameters (None when every element is off)."""
+    n = joint_count
+    stage = PowerStage(model.r_over_l * model.inductance, model.kb_over_l * model.inductance,
+                       model.inductance, period,
+                       *(per_joint(values[key], key, n) for key in (
+                           'drive.supply_voltage', 'drive.peak_current', 'drive.slew_rate')),
+                       values['drive.command_delay'])
+    return None if stage.ideal else stage
+
+
+def sensors(values, joint_count, period):
+    """The Sensors of the sensor.* parameters and the seed (None when every one is off)."""
+    n = joint_count
+    result = Sensors(
+        n, period,
+        encoder_resolution(per_joint(values['sensor.encoder_counts'], 'sensor.encoder_counts',
+                                     n),
+                           per_joint(values['motor.gear_ratio'], 'motor.gear_ratio', n)),
+        values['sensor.velocity_source'], values['sensor.velocity_filter_hz'],
+        per_joint(values['sensor.current_noise'], 'sensor.current_noise', n),
+        per_joint(values['sensor.current_full_scale'], 'sensor.current_full_scale', n),
+        values['sensor.current_adc_bits'], values['sensor.delay'], values['seed'])
+    return None if result.ideal else result
+
+
+def _realistic(plant, values, period_ns):
+    """The plant with its power stage and sensors (each None, off, when ideal)."""
+    period = period_ns * 1e-9
+    try:
+        plant.power = power_stage(values, plant.model, plant.joint_count, period)
+        plant.attach_sensors(sensors(values, plant.joint_count, period))
+    except BaseException:
+        if isinstance(plant, Closing):
+            plant.close()
+        raise
     return plant
 
 

@@ -556,11 +556,15 @@ class DualArmPlant(DriveLimited, Closing):
     box_size : tuple of float
         The box's edges in m along the left hand frame's x, y, z axes at the initial
         posture; its centre is midway between the two tool flanges.
+    friction : arm_sim.friction.JointFriction, optional
+        Coulomb, Stribeck and stiction beside B (None: viscous only); see "Friction" in
+        the module documentation.
     """
 
     def __init__(self, model, disturbances, initial_state, period_ns, substeps=2,
                  armature=None, inertia_changes=(), urdf_path=None, gravity=GRAVITY,
-                 solver_iterations=SOLVER_ITERATIONS, box_mass=0.0, box_size=BOX_SIZE):
+                 solver_iterations=SOLVER_ITERATIONS, box_mass=0.0, box_size=BOX_SIZE,
+                 friction=None):
         self._client = None
         self._rigid = None
         self._box_directory = None
@@ -594,6 +598,11 @@ class DualArmPlant(DriveLimited, Closing):
         self._sub_ns = [self.period_ns * k // self.substeps for k in range(self.substeps)]
         self._decay = np.exp(-model.r_over_l * self._h)
         self._needs_model = bool(np.any(self.armature > 0.0)) or disturbances.has('d2')
+        self.friction = friction if friction is not None and friction.enabled else None
+        self._stuck = np.zeros(n, dtype=bool)
+        self._direction = np.zeros(n)
+        if self.friction is not None:
+            self._needs_model = True
         self.box = None
         self._model_urdf = self.urdf_path
         if not (math.isfinite(box_mass) and box_mass >= 0.0):
@@ -708,6 +717,19 @@ class DualArmPlant(DriveLimited, Closing):
                                                          _quaternion_conjugate(target)))
         return right_point - box_point, rotation, right_point, box_point
 
+    def _weld_rows(self, q, w):
+        """The weld's constraint J*q'' = target: (J (6, 14), target (6,), right flange point
+        (3,), box point (3,)), world frame."""
+        jacobian = self._weld_jacobian(q)
+        # J'*q' by a forward difference along q' (error O(JACOBIAN_STEP*|q'|^3), far below
+        # what the Baumgarte term corrects).
+        bias = (self._weld_jacobian(q + JACOBIAN_STEP * w) - jacobian) @ w / JACOBIAN_STEP
+        position_error, rotation_error, right_point, box_point = self._weld_error()
+        omega = WELD_FREQUENCY
+        target = (-bias - 2.0 * omega * (jacobian @ w)
+                  - omega * omega * np.concatenate((position_error, rotation_error)))
+        return jacobian, target, right_point, box_point
+
     def _constrain(self, matrix, acceleration, q, w):
         """Closed-chain acceleration with the box weld.
 
@@ -727,14 +749,7 @@ class DualArmPlant(DriveLimited, Closing):
         """
         if self.box is None:
             return acceleration, None
-        jacobian = self._weld_jacobian(q)
-        # J'*q' by a forward difference along q' (error O(JACOBIAN_STEP*|q'|^3), far below
-        # what the Baumgarte term corrects).
-        bias = (self._weld_jacobian(q + JACOBIAN_STEP * w) - jacobian) @ w / JACOBIAN_STEP
-        position_error, rotation_error, right_point, box_point = self._weld_error()
-        omega = WELD_FREQUENCY
-        target = (-bias - 2.0 * omega * (jacobian @ w)
-                  - omega * omega * np.concatenate((position_error, rotation_error)))
+        jacobian, target, right_point, box_point = self._weld_rows(q, w)
         mobility = np.linalg.solve(matrix, jacobian.T)               # (M + A)^-1 J^T
         wrench = np.linalg.solve(jacobian @ mobility, target - jacobian @ acceleration)
         return acceleration + mobility @ wrench, Weld(wrench, jacobian, right_point, box_point)
@@ -849,12 +864,16 @@ class DualArmPlant(DriveLimited, Closing):
         torque, d2 = self._external(t)
         tau = self.model.torque_per_amp * i - self._friction * v + torque
         matrix = mass + self._armature_matrix
-        acceleration = np.linalg.solve(matrix, tau - bias) + d2
         if self.box is not None:
             for k, joint in enumerate(self._joints):   # the weld's drift is read from PyBullet
                 pybullet.resetJointState(self._body, joint, q[k], v[k],
                                          physicsClientId=self._client)
-            acceleration, _ = self._constrain(matrix, acceleration, q, v)
+        if self.friction is not None:
+            acceleration, _ = self._stick_slip(matrix, tau - bias, d2, q, v, v)
+        else:
+            acceleration = np.linalg.solve(matrix, tau - bias) + d2
+            if self.box is not None:
+                acceleration, _ = self._constrain(matrix, acceleration, q, v)
         w = v - 0.5 * self._h * acceleration
         for k, joint in enumerate(self._joints):
             pybullet.resetJointState(self._body, joint, q[k], w[k],
@@ -926,9 +945,12 @@ class DualArmPlant(DriveLimited, Closing):
         drive = self.model.torque_per_amp * i + torque
         # (M + A)*(a - d2) = drive - B*(w + h/2*a) - h(q, w), solved for a - d2:
         matrix = mass + self._implicit_matrix
-        acceleration = np.linalg.solve(
-            matrix, drive - self._friction * (w + 0.5 * self._h * d2) - bias) + d2
-        acceleration, weld = self._constrain(matrix, acceleration, q, w)
+        force = drive - self._friction * (w + 0.5 * self._h * d2) - bias
+        if self.friction is not None:
+            acceleration, weld = self._stick_slip(matrix, force, d2, q, w, w)
+        else:
+            acceleration = np.linalg.solve(matrix, force) + d2
+            acceleration, weld = self._constrain(matrix, acceleration, q, w)
         return acceleration, self._pybullet_torque(mass, bias, acceleration, weld), weld
 
     def _explicit_torque(self, q, w, v, i, t):
@@ -947,9 +969,111 @@ class DualArmPlant(DriveLimited, Closing):
         mass = self._rigid.mass_matrix(key, q)
         bias = self._rigid.bias(key, q, w)
         matrix = mass + self._armature_matrix
-        acceleration = np.linalg.solve(matrix, tau - bias) + d2
-        acceleration, weld = self._constrain(matrix, acceleration, q, w)
+        if self.friction is not None:
+            acceleration, weld = self._stick_slip(matrix, tau - bias, d2, q, w, v)
+        else:
+            acceleration = np.linalg.solve(matrix, tau - bias) + d2
+            acceleration, weld = self._constrain(matrix, acceleration, q, w)
         return self._pybullet_torque(mass, bias, acceleration, weld), weld
+
+    def _stick_slip(self, matrix, force, d2, q, w, v):
+        """Accelerations with stick/slip friction: stuck joints held by constraint rows.
+
+        Every joint at rest (v exactly 0) is first taken as stuck (q''_j = 0, a constraint
+        row beside the box weld's); the constraint's reaction on it is the friction torque
+        that holds it. A joint whose reaction exceeds its breakaway torque breaks away
+        (friction then sign(reaction)*Fs on it) and the system is solved again, until every
+        stuck joint is held within breakaway. Moving joints get -sign(v)*level(|v|).
+
+        Parameters
+        ----------
+        matrix : ndarray, shape (14, 14)
+            The matrix multiplying q'' - d2.
+        force : ndarray, shape (14,)
+            Every generalised force but this friction (motor, viscous, disturbance, minus
+            the bias h), N·m.
+        d2 : ndarray or float
+            Acceleration disturbance, rad/s².
+        q, w : ndarray, shape (14,)
+            Positions (rad) and the velocities the weld is evaluated at (rad/s).
+        v : ndarray, shape (14,)
+            Velocities that set the friction (rad/s).
+
+        Returns
+        -------
+        tuple
+            (q'' (14,) rad/s², exactly 0 on stuck joints; the box weld (Weld) or None).
+        """
+        friction = self.friction
+        stuck = v == 0.0
+        direction = np.sign(v)
+        while True:
+            sliding = np.where(stuck, 0.0, friction.sliding_torque(v, direction))
+            acceleration = np.linalg.solve(matrix, force + sliding) + d2
+            acceleration, weld, reaction = self._constrain_rows(matrix, acceleration, q, w,
+                                                                stuck)
+            over = np.zeros(stuck.shape, dtype=bool)
+            over[stuck] = np.abs(reaction) > friction.breakaway[stuck]
+            if not over.any():
+                break
+            direction[over] = -np.sign(reaction[np.flatnonzero(over[stuck])])
+            stuck = stuck & ~over
+        acceleration[stuck] = 0.0
+        self._stuck = stuck
+        self._direction = np.where(stuck, 0.0, direction)
+        return acceleration, weld
+
+    def _constrain_rows(self, matrix, acceleration, q, w, stuck):
+        """:meth:`_constrain` with the rows q''_j = 0 of the ``stuck`` joints beside the weld.
+
+        Returns
+        -------
+        tuple
+            (q'', the box weld (Weld) or None, the stuck joints' reactions (N·m, in joint
+            order of ``stuck``)).
+        """
+        if not stuck.any():
+            acceleration, weld = self._constrain(matrix, acceleration, q, w)
+            return acceleration, weld, np.zeros(0)
+        rows = np.eye(stuck.size)[stuck]
+        target = np.zeros(rows.shape[0])
+        weld_rows = 0
+        if self.box is not None:
+            jacobian, weld_target, right_point, box_point = self._weld_rows(q, w)
+            rows = np.vstack((jacobian, rows))
+            target = np.concatenate((weld_target, target))
+            weld_rows = jacobian.shape[0]
+        mobility = np.linalg.solve(matrix, rows.T)
+        reaction = np.linalg.solve(rows @ mobility, target - rows @ acceleration)
+        acceleration = acceleration + mobility @ reaction
+        weld = None
+        if weld_rows:
+            weld = Weld(reaction[:weld_rows], jacobian, right_point, box_point)
+        return acceleration, weld, reaction[weld_rows:]
+
+    def _hold(self, q_start, states, w_previous):
+        """After a physics step with friction: stuck joints back to exactly where they were
+        and at rest; a joint whose velocity changed sign over the step is stopped there
+        (velocity 0), so that the next step's :meth:`_stick_slip` sticks or reverses it.
+
+        Returns
+        -------
+        tuple
+            (q (14,), w (14,), w_previous (14,)).
+        """
+        q = np.array([s[0] for s in states])
+        w = np.array([s[1] for s in states])
+        stuck = self._stuck
+        crossed = ~stuck & (w * self._direction < 0.0)
+        stop = stuck | crossed
+        if stop.any():
+            q[stuck] = q_start[stuck]
+            w[stop] = 0.0
+            w_previous = np.where(stop, 0.0, w_previous)
+            for k in np.flatnonzero(stop):
+                pybullet.resetJointState(self._body, self._joints[k], q[k], 0.0,
+                                         physicsClientId=self._client)
+        return q, w, w_previous
 
     def step(self, command):
         """Apply the voltage command over one sample and advance to the next sample.
@@ -999,8 +1123,11 @@ class DualArmPlant(DriveLimited, Closing):
             pybullet.stepSimulation(physicsClientId=cid)
             w_previous = w
             states = pybullet.getJointStates(body, joints, physicsClientId=cid)
-            q = np.array([s[0] for s in states])
-            w = np.array([s[1] for s in states])    # velocity at t + h/2
+            if self.friction is not None:
+                q, w, w_previous = self._hold(q, states, w_previous)
+            else:
+                q = np.array([s[0] for s in states])
+                w = np.array([s[1] for s in states])    # velocity at t + h/2
             drive = gu
             if has_d3:
                 drive = gu - m.g * dist.evaluate('d3', t + 0.5 * h)
@@ -1192,7 +1319,7 @@ class DualArmPlant(DriveLimited, Closing):
 
 
 # --- factory (for arm_sim.config) ----------------------------------------------------
-def build_dual_arm_plant(values, joint_names, period_ns):
+def build_dual_arm_plant(values, joint_names, period_ns, friction=None):
     """Build the dual-arm plant from validated arm_sim parameters.
 
     Uses ``motor.*``, ``substeps``, ``initial_position``, ``initial_velocity``,
@@ -1219,4 +1346,4 @@ def build_dual_arm_plant(values, joint_names, period_ns):
                         armature=armature, inertia_changes=inertia,
                         urdf_path=values['dual_arm.urdf'] or None,
                         box_mass=values.get('box.mass', 0.0),
-                        box_size=tuple(values.get('box.size', BOX_SIZE)))
+                        box_size=tuple(values.get('box.size', BOX_SIZE)), friction=friction)

@@ -10,6 +10,7 @@ import numpy as np
 
 from absmc_common.timing import ns_to_s
 from arm_sim.errors import ArmSimError
+from arm_sim.friction import stick_slip_substep
 
 
 def checked_command(command, joint_count):
@@ -118,35 +119,56 @@ class DriveLimits:
 
 
 class DriveLimited:
-    """Mixin of the plants: ``step`` passes its command through ``drive`` (DriveLimits).
+    """Base of the plants: the drive between the command and the motor, and the sensors.
 
-    ``drive`` is None (no limit, no range check) unless set, as arm_sim.config.build_plant
-    does for every plant it builds.
+    ``step`` passes its command through ``drive`` (DriveLimits, the command-limit guard),
+    then ``power`` (arm_sim.drive.PowerStage: delay, slew, supply, current foldback); at the
+    end of each step the plant checks its range and its ``sensors``
+    (arm_sim.sensors.Sensors) sample the new state. Each is None (off) unless set, as
+    arm_sim.config.build_plant does (``power`` and ``sensors`` only when not ideal).
     """
 
     drive = None
+    power = None
+    sensors = None
 
     def _drive_command(self, command):
         """The voltages to apply for ``command``: checked (checked_command), then limited."""
         u = checked_command(command, self.joint_count)
-        return u if self.drive is None else self.drive.limit(u)
+        if self.drive is not None:
+            u = self.drive.limit(u)
+        if self.power is not None:
+            state = self.state
+            u = self.power.apply(u, state[1], state[2])
+        return u
 
     def _drive_check(self):
+        """End of a step: the physical-range check, then the sensors sample the new state."""
         if self.drive is not None:
             self.drive.check(self.state, self.step_index)
+        if self.sensors is not None:
+            self.sensors.sample(self.state)
+
+    def attach_sensors(self, sensors):
+        """Measure through ``sensors`` (Sensors or None) from now on; samples the state now."""
+        self.sensors = sensors
+        if sensors is not None:
+            sensors.sample(self.state)
 
     @property
     def sensors_ideal(self):
         """True when every sensor element is off: measured_state then equals state."""
-        return True
+        return self.sensors is None or self.sensors.ideal
 
     @property
     def measured_state(self):
         """What the sensors report for the current sample, shape (3, n): q, dq, i.
 
-        A copy of the true ``state`` (rad, rad/s, A) while the sensors are ideal.
+        Rad, rad/s, A; a copy of the true ``state`` while the sensors are ideal.
         """
-        return np.array(self.state, dtype=float)
+        if self.sensors is None:
+            return np.array(self.state, dtype=float)
+        return self.sensors.measurement.copy()
 
 
 class AnalyticJointPlant(DriveLimited):
@@ -166,10 +188,13 @@ class AnalyticJointPlant(DriveLimited):
         RK4 steps per sample (>= 1).
     inertia : array_like, shape (n,), optional
         Mt in kg·m², to turn torque disturbances into accelerations.
+    friction : arm_sim.friction.JointFriction, optional
+        Coulomb, Stribeck and stiction beside the viscous B (None: viscous only, and the
+        integration is the plain RK4 loop); needs Mt from ``inertia`` or n*Kt/a.
     """
 
     def __init__(self, model, disturbances, initial_state, period_ns, substeps=4,
-                 inertia=None):
+                 inertia=None, friction=None):
         if substeps < 1:
             raise ArmSimError(f'substeps must be >= 1, got {substeps!r}')
         self.model = model
@@ -185,6 +210,10 @@ class AnalyticJointPlant(DriveLimited):
         if disturbances.has('torque') and inertia is None:
             raise ArmSimError('torque disturbances need the joint inertia Mt')
         self._inverse_inertia = None if inertia is None else 1.0 / np.asarray(inertia, float)
+        self.friction = friction if friction is not None and friction.enabled else None
+        if self.friction is not None:
+            mt = model.torque_per_amp / model.a if inertia is None else inertia
+            self._friction_levels = self.friction.scaled(mt)
 
     @property
     def joint_count(self):
@@ -249,6 +278,9 @@ class AnalyticJointPlant(DriveLimited):
         u = self._drive_command(command)
         h = self.period_ns * 1e-9 / self.substeps
         d2_stages, d3_stages = self._stage_disturbances(ns_to_s(self.time_ns), h)
+        if self.friction is not None:
+            self._step_with_friction(u, h, d2_stages, d3_stages)
+            return u
         m = self.model
         state = self.state.copy()
         # Joints are decoupled: RK4 on plain floats per joint is ~15x faster than on arrays.
@@ -280,3 +312,23 @@ class AnalyticJointPlant(DriveLimited):
         self.step_index += 1
         self._drive_check()
         return u
+
+    def _step_with_friction(self, u, h, d2_stages, d3_stages):
+        """One sample with stick/slip friction (arm_sim.friction.stick_slip_substep)."""
+        m = self.model
+        state = self.state.copy()
+        for j in range(self.joint_count):
+            coefficients = (float(m.a[j]), float(m.b[j]), float(m.c[j]), float(m.g[j]),
+                            float(m.r_over_l[j]), float(m.kb_over_l[j]))
+            levels = self._friction_levels[j]
+            uj = float(u[j])
+            d2, d3 = d2_stages[j], d3_stages[j]
+            x = (float(state[0, j]), float(state[1, j]), float(state[2, j]))
+            for sub in range(self.substeps):
+                k = 2 * sub
+                x, _ = stick_slip_substep(x, h, uj, (d2[k], d2[k + 1], d2[k + 2]),
+                                          (d3[k], d3[k + 1], d3[k + 2]), coefficients, levels)
+            state[0, j], state[1, j], state[2, j] = x
+        self.state = state
+        self.step_index += 1
+        self._drive_check()

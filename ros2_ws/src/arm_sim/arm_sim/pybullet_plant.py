@@ -190,6 +190,9 @@ class PyBulletSingleLinkPlant(DriveLimited, Closing):
         Link mass m in kg (see the module documentation).
     gravity : float
         Gravitational acceleration g in m/s².
+    friction : arm_sim.friction.JointFriction, optional
+        Coulomb, Stribeck and stiction beside B (None: viscous only). See "Friction" in the
+        module documentation.
 
     Attributes
     ----------
@@ -198,7 +201,7 @@ class PyBulletSingleLinkPlant(DriveLimited, Closing):
     """
 
     def __init__(self, model, disturbances, initial_state, period_ns, substeps=4,
-                 inertia=None, link_mass=LINK_MASS, gravity=GRAVITY):
+                 inertia=None, link_mass=LINK_MASS, gravity=GRAVITY, friction=None):
         if substeps < 1:
             raise ArmSimError(f'substeps must be >= 1, got {substeps!r}')
         self._client = None
@@ -216,6 +219,8 @@ class PyBulletSingleLinkPlant(DriveLimited, Closing):
         self._inverse_inertia = 1.0 / mt
         self._friction = model.b * mt                # B in N·m·s/rad
         self._h = self.period_ns * 1e-9 / self.substeps
+        self.friction = friction if friction is not None and friction.enabled else None
+        self._stuck = np.zeros(n, dtype=bool)
         self._coefficients = tuple(np.asarray(c, dtype=float).tolist() for c in (
             model.torque_per_amp, self._friction, model.kb_over_l, model.r_over_l, model.g,
             np.exp(-model.r_over_l * self._h)))
@@ -300,7 +305,12 @@ class PyBulletSingleLinkPlant(DriveLimited, Closing):
         t = ns_to_s(self.time_ns)
         tau = (self.model.torque_per_amp * i - self._friction * dq
                + self._external_torque(t))
-        acceleration = (tau - self._bias_torque(q, dq)) * self._inverse_inertia
+        net = tau - self._bias_torque(q, dq)
+        if self.friction is not None:
+            self._stuck = self.friction.stuck(dq, net)
+            net = np.where(self._stuck, 0.0, net + self.friction.sliding_torque(
+                dq, np.where(dq != 0.0, np.sign(dq), np.sign(net))))
+        acceleration = net * self._inverse_inertia
         w = dq - 0.5 * self._h * acceleration       # the velocity at t - h/2
         for joint in self._joints:
             pybullet.resetJointState(self._body, joint, q[joint], w[joint],
@@ -351,6 +361,62 @@ class PyBulletSingleLinkPlant(DriveLimited, Closing):
             self._body, q.tolist(), dq.tolist(), [0.0] * self.joint_count,
             physicsClientId=self._client))
 
+    def _friction_torque(self, q, v, w, tau):
+        """Joint torques (list, N·m) with the stick/slip friction for the coming physics step.
+
+        Parameters
+        ----------
+        q, v, w : ndarray, shape (n,)
+            Positions (rad), velocities at the step's start and at the last half step
+            (rad/s).
+        tau : list of float
+            The motor, viscous and disturbance torques of the step, N·m.
+
+        Returns
+        -------
+        tuple
+            (torques to apply, (stuck joints (n,) bool, net torques (n,) without friction,
+            directions of motion (n,), positions q)) for :meth:`_hold`.
+        """
+        friction = self.friction
+        bias = self._bias_torque(q, np.zeros(self.joint_count))
+        tau = np.array(tau)
+        net = tau - bias
+        # A joint that is stuck stays stuck while |net| <= breakaway; it is held still by
+        # the torque that cancels gravity (and reset to rest after the step).
+        stuck = self._stuck & (np.abs(net) <= friction.breakaway)
+        direction = np.where(self._stuck | (v == 0.0), np.sign(net), np.sign(v))
+        applied = np.where(stuck, bias, tau + friction.sliding_torque(v, direction))
+        self._stuck = stuck
+        return applied.tolist(), (stuck, net, direction, q)
+
+    def _hold(self, states, w_previous, held):
+        """After a physics step: stuck joints back to rest, joints whose velocity crossed
+        zero stuck there when the net torque is within breakaway.
+
+        Returns
+        -------
+        tuple
+            (joint states as (q, w) pairs, half-step velocities of the step before).
+        """
+        stuck, net, direction, q_start = held
+        friction = self.friction
+        w = np.array([s[1] for s in states])
+        crossed = ~stuck & (w * direction <= 0.0) & (np.abs(net) <= friction.breakaway)
+        self._stuck = stuck | crossed
+        if not self._stuck.any():
+            return states, w_previous
+        states = [tuple(s) for s in states]
+        w_previous = list(w_previous)
+        for joint in np.flatnonzero(self._stuck):
+            # A joint stuck over the step returns exactly to where it was.
+            q_joint = float(q_start[joint]) if stuck[joint] else states[joint][0]
+            pybullet.resetJointState(self._body, self._joints[joint], q_joint, 0.0,
+                                     physicsClientId=self._client)
+            states[joint] = (q_joint, 0.0)
+            w_previous[joint] = 0.0
+        return states, w_previous
+
     def step(self, command):
         """Apply the voltage command over one sample and advance to the next sample.
 
@@ -397,11 +463,17 @@ class PyBulletSingleLinkPlant(DriveLimited, Closing):
             tau = [c * x - f * y for c, x, f, y in zip(torque_per_amp, i, friction, v)]
             if external:
                 tau = [a + b for a, b in zip(tau, self._external_torque(t).tolist())]
+            held = None
+            if self.friction is not None:
+                q_now = self._state[0] if states is None else np.array([s[0] for s in states])
+                tau, held = self._friction_torque(q_now, np.array(v), np.array(w), tau)
             pybullet.setJointMotorControlArray(body, joints, pybullet.TORQUE_CONTROL,
                                                forces=tau, physicsClientId=cid)
             pybullet.stepSimulation(physicsClientId=cid)
             w_previous = w
             states = pybullet.getJointStates(body, joints, physicsClientId=cid)
+            if held is not None:
+                states, w_previous = self._hold(states, w_previous, held)
             w = [s[1] for s in states]                  # velocity at t + h/2
             drive = gu
             if has_d3:
@@ -418,8 +490,12 @@ class PyBulletSingleLinkPlant(DriveLimited, Closing):
         tau = self.model.torque_per_amp * i - self._bias_torque(q, w)
         if external:
             tau = tau + self._external_torque(ns_to_s(self.time_ns))
+        if self.friction is not None:
+            tau = tau + np.where(self._stuck, 0.0, self.friction.sliding_torque(w))
         half = 0.5 * h * self._inverse_inertia
         v = (w + half * tau) / (1.0 + half * self._friction)
+        if self.friction is not None:
+            v[self._stuck] = 0.0
         self._current = i
         self._w = w
         self._w_previous = np.array(w_previous)

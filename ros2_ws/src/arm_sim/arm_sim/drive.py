@@ -1,0 +1,130 @@
+"""The power stage of the servo drives: delay, slew, supply and current limit (ROS-free).
+
+What a drive applies to the motor for the command it received, per joint, in this order:
+
+1. command delay: the command of d samples ago (zeros before the first d commands);
+2. slew limit: at most slew_rate*Ts away from the voltage applied over the last sample;
+3. supply saturation: clamped to +-supply_voltage;
+4. current limit by voltage foldback: clamped to the band that keeps the motor current
+   within +-peak_current at the end of the sample. With the velocity dq and the current i0
+   at the sample's start and the voltage held, L*i' = -R*i - Kb*dq + u gives
+   i(Ts) = i_inf + (i0 - i_inf)*e, i_inf = (u - Kb*dq)/R, e = exp(-R*Ts/L); i(Ts) = +-Ipk
+   for u = R*(+-Ipk - i0*e)/(1 - e) + Kb*dq. The current moves monotonically toward i_inf
+   over the sample, so it stays within the band throughout (dq constant over the sample,
+   d3 = 0); a current already beyond the peak is driven back. This is the drive's fast
+   inner current loop, seen at the sample rate: it reads the true current and velocity
+   (a drive's own current loop runs far faster than the 1 kHz position loop).
+
+The command_limit guard of :class:`arm_sim.plant.DriveLimits` (bad input) acts before
+all of these and is separate.
+"""
+
+from collections import deque
+
+import numpy as np
+
+from arm_sim.errors import ArmSimError
+
+
+class PowerStage:
+    """Per-joint drive limits; every element off (0) is the ideal drive.
+
+    Parameters
+    ----------
+    resistance, back_emf, inductance : array_like, shape (n,)
+        R in ohm, Kb in V*s/rad (joint side), L in H of the true motors.
+    period : float
+        Ts in s.
+    supply_voltage : array_like, shape (n,)
+        V; 0: no saturation.
+    peak_current : array_like, shape (n,)
+        A; 0: no current limit.
+    slew_rate : array_like, shape (n,)
+        V/s; 0: no slew limit.
+    command_delay : int
+        Samples (>= 0).
+
+    Attributes
+    ----------
+    saturated_samples, current_limited_samples : int
+        Samples in which some joint was clamped at the supply or by the current limit.
+    """
+
+    def __init__(self, resistance, back_emf, inductance, period, supply_voltage=0.0,
+                 peak_current=0.0, slew_rate=0.0, command_delay=0):
+        r = np.asarray(resistance, dtype=float)
+        n = r.size
+        arrays = {}
+        for name, value in (('drive.supply_voltage', supply_voltage),
+                            ('drive.peak_current', peak_current),
+                            ('drive.slew_rate', slew_rate)):
+            array = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+            if not np.all(np.isfinite(array)) or np.any(array < 0.0):
+                raise ArmSimError(f'{name}: expected {n} finite values >= 0, got '
+                                  f'{array.tolist()}')
+            arrays[name] = array
+        if int(command_delay) != command_delay or command_delay < 0:
+            raise ArmSimError(f'drive.command_delay: expected an integer >= 0 samples, got '
+                              f'{command_delay!r}')
+        self.supply = arrays['drive.supply_voltage']
+        self.peak = arrays['drive.peak_current']
+        self.slew_step = arrays['drive.slew_rate'] * float(period)
+        self.delay = int(command_delay)
+        self._supply_on = bool(np.any(self.supply > 0.0))
+        self._supply = np.where(self.supply > 0.0, self.supply, np.inf)
+        self._peak_on = bool(np.any(self.peak > 0.0))
+        self._slew_on = bool(np.any(self.slew_step > 0.0))
+        self._slew = np.where(self.slew_step > 0.0, self.slew_step, np.inf)
+        decay = np.exp(-r * float(period) / np.asarray(inductance, dtype=float))
+        self._decay = decay
+        self._gain = r / (1.0 - decay)
+        self._back_emf = np.asarray(back_emf, dtype=float)
+        self._queue = deque(np.zeros(n) for _ in range(self.delay))
+        self._previous = np.zeros(n)
+        self.saturated_samples = 0
+        self.current_limited_samples = 0
+
+    @property
+    def ideal(self):
+        """True when every element is off: apply() returns its command unchanged."""
+        return not (self._supply_on or self._peak_on or self._slew_on or self.delay)
+
+    def foldback_band(self, velocity, current):
+        """(lower, upper) voltages (n,) that keep |i| <= peak_current over the sample, V."""
+        emf = self._back_emf * velocity
+        held = current * self._decay
+        peak = np.where(self.peak > 0.0, self.peak, np.inf)
+        return (self._gain * (-peak - held) + emf, self._gain * (peak - held) + emf)
+
+    def apply(self, command, velocity, current):
+        """The voltages (n,) applied over the coming sample for ``command`` (n,), V.
+
+        Parameters
+        ----------
+        command : ndarray, shape (n,)
+            After the command_limit guard, V.
+        velocity, current : ndarray, shape (n,)
+            True joint velocity (rad/s) and motor current (A) at the sample's start.
+        """
+        u = command
+        if self.delay:
+            self._queue.append(np.array(command, dtype=float))
+            u = self._queue.popleft()
+        if self._slew_on:
+            u = np.clip(u, self._previous - self._slew, self._previous + self._slew)
+        if self._supply_on:
+            clamped = np.clip(u, -self._supply, self._supply)
+            self.saturated_samples += bool(np.any(clamped != u))
+            u = clamped
+        if self._peak_on:
+            lower, upper = self.foldback_band(velocity, current)
+            if self._supply_on:
+                # The foldback can only lower the magnitude the supply allows.
+                lower = np.clip(lower, -self._supply, self._supply)
+                upper = np.clip(upper, -self._supply, self._supply)
+            folded = np.clip(u, lower, upper)
+            self.current_limited_samples += bool(np.any(folded != u))
+            u = folded
+        u = np.array(u, dtype=float)
+        self._previous = u
+        return u
