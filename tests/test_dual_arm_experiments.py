@@ -36,6 +36,9 @@ from arm_sim.disturbances import DisturbanceSet
 import dual_arm_targets as targets
 from graph_helpers import drain, in_process_domain
 
+# Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).
+pytestmark = pytest.mark.slow
+
 GRAVITY = dual_arm_plant.GRAVITY
 HAND_MASS = robot_model.HAND_MASS
 READY = robot_model.posture('ready')

@@ -31,6 +31,9 @@ from absmc_common import graph
 import dual_arm_targets as targets
 from graph_helpers import subprocess_environment
 
+# Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[1]
 RUN = ROOT / 'scripts' / 'run_experiment.sh'
 ENVIRONMENT = subprocess_environment()

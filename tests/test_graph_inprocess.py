@@ -12,6 +12,9 @@ from absmc_bringup.prepare import prepare
 from absmc_controller.controllers import CONTROLLER_TYPES
 from graph_helpers import in_process_domain, isolate_ros_domain, run_in_process
 
+# Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).
+pytestmark = pytest.mark.slow
+
 isolate_ros_domain()
 
 

@@ -27,6 +27,10 @@ from absmc_common.ros_messages import GRAPH_QOS
 from absmc_controller.controllers import CONTROLLER_TYPES
 from graph_helpers import subprocess_environment
 
+# Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out), except for
+# the smoke tests of one paper_sim run through the graph.
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[1]
 RUN = ROOT / 'scripts' / 'run_experiment.sh'
 PER_SAMPLE_TOPICS = ('/clock', '/joint_states', '/motor_states', '/disturbances/true',
@@ -74,6 +78,7 @@ def paper_sim_run(tmp_path_factory):
     return out
 
 
+@pytest.mark.smoke
 def test_bag_holds_every_sample_once_with_1_ms_stamps(paper_sim_run):
     info = yaml.safe_load((paper_sim_run / 'bag' / 'metadata.yaml').read_text())
     info = info['rosbag2_bagfile_information']
@@ -98,6 +103,7 @@ def test_metrics_from_the_bag_meet_the_paper_sim_targets(paper_sim_run):
     assert freshness['samples'] == 19999 and freshness['fresh'] == 19999, freshness
 
 
+@pytest.mark.smoke
 def test_recorded_run_equals_the_offline_runner(paper_sim_run):
     trace = read_trace(paper_sim_run / 'bag')
     reference = offline.run(Scenario.load('paper_sim'))

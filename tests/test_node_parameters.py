@@ -7,6 +7,9 @@ import pytest
 
 from graph_helpers import isolate_ros_domain
 
+# Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).
+pytestmark = pytest.mark.slow
+
 isolate_ros_domain()
 
 CASES = [

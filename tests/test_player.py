@@ -31,6 +31,9 @@ from absmc_bringup import player_node
 from absmc_bringup.player_node import playback_qos, PlayerNode, RecordedBag
 from graph_helpers import in_process_domain, isolate_ros_domain
 
+# Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).
+pytestmark = pytest.mark.slow
+
 # Read by rclpy.init (each test's context) and inherited by the player processes.
 isolate_ros_domain()
 

@@ -37,6 +37,9 @@ SCENARIO = ROOT / 'ros2_ws' / 'src' / 'absmc_bringup' / 'scenarios' / 'paper_sim
 sys.path.insert(0, str(ROOT / 'ros2_ws' / 'src' / 'absmc_analysis' / 'test'))
 from synthetic_bags import sample_messages, synthetic_run, TOPICS, write_bag  # noqa: E402
 
+# Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).
+pytestmark = pytest.mark.slow
+
 ENVIRONMENT = subprocess_environment()
 PER_SAMPLE = list(sample_messages(synthetic_run(2), 0))
 PER_SAMPLE = [topic for topic in PER_SAMPLE if topic in TOPICS]

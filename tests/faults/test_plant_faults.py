@@ -12,10 +12,14 @@
 import time
 
 import numpy as np
+import pytest
 
 from absmc_bringup import offline
 from absmc_bringup.prepare import prepare
 from graph_helpers import Collector, drain, in_process_domain, isolate_ros_domain
+
+# Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).
+pytestmark = pytest.mark.slow
 
 isolate_ros_domain()
 

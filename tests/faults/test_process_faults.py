@@ -19,6 +19,9 @@ import pytest
 
 from graph_helpers import subprocess_environment
 
+# Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[2]
 RUN = ROOT / 'scripts' / 'run_experiment.sh'
 FALLBACK = ROOT / 'scripts' / 'ros2cli_fallback' / 'ros2'

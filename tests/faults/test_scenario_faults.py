@@ -16,6 +16,9 @@ import yaml
 
 from graph_helpers import subprocess_environment
 
+# Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[2]
 PAPER_SIM = ROOT / 'ros2_ws' / 'src' / 'absmc_bringup' / 'scenarios' / 'paper_sim.yaml'
 RUN = ROOT / 'scripts' / 'run_experiment.sh'
