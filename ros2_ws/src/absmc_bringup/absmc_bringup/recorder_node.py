@@ -8,12 +8,14 @@ Usage::
 
 Recorded topics: ``topics`` (default: the graph's per-sample topics and /clock) and
 ``optional_topics`` (default: the other topics absmc_common.graph names, such as the dual
-arm's poses and wrenches). Each is subscribed when its first publisher appears (the graph
-is polled every ``discovery_period`` until every topic is subscribed), with a raw
-subscription (the CDR bytes are written as received, never deserialized) and a QoS matched
-to the publishers: KEEP_ALL history, RELIABLE unless a publisher is best-effort,
-TRANSIENT_LOCAL when every publisher is (the graph's topics are), so a late subscription
-still gets the samples the publishers keep. The publishers' QoS profiles, as the middleware
+arm's poses and wrenches, and the ground truth a realistic plant publishes; ``prepare``
+moves the truth into ``topics`` for such a plant, so the start gate waits for it). Each is
+subscribed when its first publisher appears (the graph is polled every
+``discovery_period`` until every topic is subscribed), with a raw subscription (the CDR
+bytes are written as received, never deserialized) and a QoS matched to the publishers:
+KEEP_ALL history, RELIABLE unless a publisher is best-effort, TRANSIENT_LOCAL when every
+publisher is (the graph's topics are), so a late subscription still gets the samples the
+publishers keep. The publishers' QoS profiles, as the middleware
 reports them, are stored as the topic's offered QoS. Log times follow
 :mod:`absmc_bringup.bag_writer` (``sample`` by default: the message's stamp, else the
 newest stamp received).
