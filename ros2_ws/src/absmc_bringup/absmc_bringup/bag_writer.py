@@ -31,6 +31,7 @@ timestamp mode) is stored as JSON under the custom-data key
 
 from array import array
 from collections import defaultdict
+import dataclasses
 from io import BytesIO
 import json
 from pathlib import Path
@@ -68,6 +69,37 @@ def _new_indexes():
     return defaultdict(lambda: array('Q'))
 
 
+# The rosbags whose McapWriter internals _PackedMcapWriter relies on (requirements.txt).
+PINNED_ROSBAGS = '0.11.9'
+_MCAP_WRITER_STATE = ('bio', 'chunk', 'chunks', 'channel_stats', 'compression', 'compressor',
+                      'message_start_time', 'message_end_time')
+_PENDING_CHUNK_FIELDS = ('message_start_time', 'message_end_time', 'bio', 'msgs')
+
+
+def check_mcap_writer_api(writer):
+    """Fail loudly when rosbags' private McapWriter state is not what this module writes.
+
+    Parameters
+    ----------
+    writer : rosbags.rosbag2.storage_mcap.McapWriter
+        An initialised writer.
+
+    Raises
+    ------
+    BagWriteError
+        Naming what changed and the pinned rosbags version.
+    """
+    missing = [name for name in _MCAP_WRITER_STATE if not hasattr(writer, name)]
+    fields = tuple(field.name for field in dataclasses.fields(PendingChunk)) \
+        if dataclasses.is_dataclass(PendingChunk) else ()
+    if missing or fields != _PENDING_CHUNK_FIELDS:
+        from importlib.metadata import version
+        what = (f'McapWriter lacks {", ".join(missing)}' if missing else
+                f'PendingChunk has fields {fields}, expected {_PENDING_CHUNK_FIELDS}')
+        raise BagWriteError(f'rosbags {version("rosbags")}: {what}; the packed MCAP writer '
+                            f'is written for rosbags {PINNED_ROSBAGS} (requirements.txt)')
+
+
 class _PackedMcapWriter(McapWriter):
     """rosbags' MCAP storage with each record packed in one struct call.
 
@@ -81,6 +113,7 @@ class _PackedMcapWriter(McapWriter):
 
     def __init__(self, path, compression):
         super().__init__(path, compression)
+        check_mcap_writer_api(self)
         self.chunk.msgs = _new_indexes()
 
     def write(self, connection, timestamp, data):

@@ -21,6 +21,33 @@ CLOCK_TOPIC = '/clock'
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
+# The rclpy whose private TimeSource API time_source() relies on (requirements.txt).
+PINNED_RCLPY = '7.1.6'
+_TIME_SOURCE_API = ('ros_time_is_active', 'detach_node')
+
+
+def time_source(node):
+    """The node's TimeSource: rclpy's private ``Node._time_source``, checked.
+
+    Node has no public accessor for it (rclpy 7.1.6, pinned); a change of that private API
+    fails here with a message naming the pinned version, not later in an obscure way.
+
+    Raises
+    ------
+    AbsmcError
+        When the node has no TimeSource with ``ros_time_is_active`` and ``detach_node``.
+    """
+    source = getattr(node, '_time_source', None)
+    missing = [name for name in _TIME_SOURCE_API if not hasattr(source, name)]
+    if source is None or missing:
+        from importlib.metadata import version
+        raise AbsmcError(
+            f'rclpy {version("ros-jazzy-rclpy")}: Node._time_source '
+            + ('is gone' if source is None else 'lacks ' + ', '.join(missing))
+            + f'; absmc_common.sim_time is written for rclpy {PINNED_RCLPY} (requirements.txt)')
+    return source
+
+
 def share_sim_time(nodes):
     """Drive the clocks of all nodes on sim time from one raw /clock subscription.
 
@@ -38,13 +65,14 @@ def share_sim_time(nodes):
     rclpy.subscription.Subscription or None
         The shared subscription, or None when no node is on sim time.
     """
-    # Node has no public accessor for its TimeSource (rclpy 7.1.6, pinned).
-    on_sim_time = [node for node in nodes if node._time_source.ros_time_is_active]
+    sources = [time_source(node) for node in nodes]
+    on_sim_time = [node for node, source in zip(nodes, sources) if source.ros_time_is_active]
     if not on_sim_time:
         return None
     clocks = [node.get_clock() for node in on_sim_time]
-    for node in on_sim_time:
-        node._time_source.detach_node()
+    for source in sources:
+        if source.ros_time_is_active:
+            source.detach_node()
     owner = on_sim_time[0]
     decoder = ClockDecoder()
 
