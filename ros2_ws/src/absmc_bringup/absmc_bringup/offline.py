@@ -1,6 +1,6 @@
 """The offline runner: the graph's cores composed in one process, without ROS.
 
-Step order per sample k (``shared/spec/graph.md``):
+Step order per sample k (``docs/graph.md``):
 
 1. the plant gives x_k at t_k = k*Ts, and its sensors' measurement y_k of it;
 2. the observer updates from y_k and u_{k-1} (the command applied over the last sample);

@@ -18,7 +18,7 @@ from arm_sim.sensors import encoder_resolution, Sensors, VELOCITY_SOURCES
 # 'dual_arm': the 14-joint humanoid arms (arm_sim.dual_arm_plant, docs/robot.md).
 PLANT_TYPES = ('analytic', 'pybullet_single_link', 'dual_arm')
 
-# The robot's drives are 48 V servo drives (docs/robot.md, shared/spec/realism.md); the
+# The robot's drives are 48 V servo drives (docs/robot.md, "Drives: motors and gears"); the
 # paper's single joint states no supply, and gets the same (its commands stay below 10 V).
 SUPPLY_VOLTAGE = 48.0
 # The current bound of the physical range, in stall currents command_limit/R: the back-EMF
