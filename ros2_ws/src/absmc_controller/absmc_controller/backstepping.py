@@ -1,6 +1,6 @@
 """Adaptive back-stepping sliding mode control of DC-motor joints (ROS-free).
 
-Implements section 3 of the corrected control law (``shared/spec/control_law.md``)::
+Implements section 3 of the corrected control law (``docs/control_law.md``)::
 
     s1 = x1 - yd,            alpha1 = -k1*s1 + yd1,       s2 = x2 - alpha1
     alpha1_dot = -k1*(x2 - yd1) + yd2
