@@ -1,7 +1,7 @@
 """Tracking, chattering, observer and effort metrics of a run (ROS-free, numpy only).
 
 A run is a :class:`Trace`: arrays sampled at every control sample k. The metrics follow
-section 5 of the spec and are computed over an evaluation window t >= window_start: per
+section 5 of docs/control_law.md, computed over an evaluation window t >= window_start: per
 joint always, per arm (end-effector position error in m) when the trace holds end-effector
 positions and references (the dual arm on a Cartesian task).
 """

@@ -1,6 +1,6 @@
 """Nonlinear disturbance observer on channels 2 and 3 of every joint (ROS-free).
 
-For a channel x' = phi(x, u) + D with p(x) = l*x (spec section 2)::
+For a channel x' = phi(x, u) + D with p(x) = l*x (docs/control_law.md section 2)::
 
     D_hat = z + l*x,    z' = -l*z - l*(l*x + phi(x, u))
 
