@@ -1,5 +1,5 @@
 # The paper's simulation example (its Fig. 3): one DC-motor joint with Table I values,
-# y_d = sin t, x0 = (0.5, 0, 0), d2 = 0, d3 = 4 sin t V. ABSMC and SMC gains of spec section 6;
+# y_d = sin t, x0 = (0.5, 0, 0), d2 = 0, d3 = 4 sin t V. ABSMC, SMC gains: docs/control_law.md sec. 6;
 # the baselines pid_rc and absmc_no_ndo are tuned as docs/pid_rc_tuning.md describes.
 /**:
   ros__parameters:
