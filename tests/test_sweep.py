@@ -3,7 +3,8 @@ resume, Ctrl-C, a bad spec refused before any cell runs, a failing cell recorded
 
 Every cell is paper_sim shortened to 2 s (window from 0.5 s); clusters have 2 workers. The
 processes a test starts carry a marker in their environment, so /proc shows whether any of
-them (a worker, a nanny, a scheduler) is left behind.
+them (a worker, a nanny, a scheduler) is left behind. The tests that start clusters are
+marked slow (a minute each on a loaded 2-core machine): full tier only.
 """
 
 import csv
@@ -21,7 +22,7 @@ import uuid
 import numpy as np
 import pytest
 
-from absmc_analysis import sweep_stats
+from absmc_analysis import compare, sweep_stats
 from absmc_bringup import offline, sweep
 from absmc_bringup.scenario import find_scenario
 from absmc_bringup.sweep_spec import expand, read_spec
@@ -130,6 +131,7 @@ def assert_equal_to_serial(out, serial_runs):
     return pids
 
 
+@pytest.mark.slow
 def test_local_cluster_equals_serial(tmp_path, serial, monkeypatch, capsys):
     marker = uuid.uuid4().hex
     monkeypatch.setenv(MARKER, marker)   # inherited by the cluster's worker processes
@@ -158,6 +160,7 @@ def _dask_command():
     return [str(found)] if found.exists() else [shutil.which('dask')]
 
 
+@pytest.mark.slow
 def test_remote_scheduler_equals_serial(tmp_path, serial):
     from dask.distributed import Client
     marker = uuid.uuid4().hex
@@ -197,6 +200,7 @@ def test_remote_scheduler_equals_serial(tmp_path, serial):
     assert_none_left(marker)
 
 
+@pytest.mark.slow
 def test_interrupt_then_resume_runs_only_missing_cells(tmp_path):
     marker = uuid.uuid4().hex
     env = dict(os.environ, **{MARKER: marker})
@@ -249,6 +253,7 @@ def test_bad_spec_fails_before_any_cell_runs(tmp_path, capsys, body, reason):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_failing_cell_is_recorded_and_the_others_finish(tmp_path, capsys):
     short_paper_sim(tmp_path)
     spec = write_spec(tmp_path, """scenario: paper_sim.yaml
@@ -270,6 +275,31 @@ cases:
     for row in rows[:2]:
         assert (out / 'cells' / row['cell'] / 'metrics.json').is_file()
     assert '2 of 4 cells not ok' in capsys.readouterr().err
+
+
+def test_compare_on_a_sweep_directory(tmp_path):
+    spec = write_spec(tmp_path, 'scenario: paper_sim_realistic\ncontrollers: [absmc, pid_rc]\n'
+                      'seeds: [4, 5]\nset: {arm_sim.duration: 2.0, '
+                      'experiment.evaluation_start: 0.5}\n')
+    out, report = tmp_path / 'sweep', tmp_path / 'comparison'
+    assert sweep.main([str(spec), '--out', str(out), '--workers', '0']) == 0
+    assert compare.main([str(out), '--out', str(report)]) == 0
+    metric = 'per_joint.joint_1.rms_error'
+    value = {(r['controller'], r['seed']): float(r[metric]) for r in results(out)}
+    logs = [np.log(value['pid_rc', s] / value['absmc', s]) for s in ('4', '5')]
+    half = 12.7062047362 * np.std(logs, ddof=1) / np.sqrt(2)
+    assert logs[0] != logs[1]   # the seeds differ: a real interval
+    with open(report / 'paired.csv', newline='') as stream:
+        paired = {r['metric']: r for r in csv.DictReader(stream)}
+    row = paired[metric]
+    assert (row['controller'], row['baseline'], row['pairs']) == ('pid_rc', 'absmc', '2')
+    assert float(row['ratio']) == pytest.approx(np.exp(np.mean(logs)), rel=1e-12)
+    assert float(row['low']) == pytest.approx(np.exp(np.mean(logs) - half), rel=1e-9)
+    assert float(row['high']) == pytest.approx(np.exp(np.mean(logs) + half), rel=1e-9)
+    box = report / 'box_per_joint_joint_1_rms_error.png'
+    assert box.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    text = (report / 'sweep_comparison.md').read_text()
+    assert 'Paired comparison against ABSMC + NDO' in text and box.name in text
 
 
 def test_hash_covers_resolved_values_not_spelling(tmp_path):

@@ -26,6 +26,15 @@ Outputs in DIR (default ``comparison``):
 
 Bags do not record the controller type: ``--controllers`` names it per run, in order
 ('-' keeps what the run says).
+
+A sweep directory (``ros2 run absmc_bringup sweep``: results.csv and cells/) as the only RUN
+is compared over its cells instead (:func:`compare_sweep`): ``sweep_comparison.md`` with the
+95 % interval table and the paired comparison against ``--baseline`` (default ``absmc``
+when the sweep has it, else its first controller; the geometric mean over the seeds of
+controller / baseline and its interval), ``summary.csv``, ``paired.csv`` and one box plot
+per metric (``box_<metric>.png``: a box per configuration, its cells' values over the
+seeds). ``--metrics`` names the metrics (default: RMS and max error, TV(u)/s per joint,
+end-effector RMS error per arm).
 """
 
 import argparse
@@ -33,7 +42,9 @@ import csv
 from pathlib import Path
 import sys
 
-from absmc_analysis import plots, report
+from matplotlib.figure import Figure
+
+from absmc_analysis import plots, report, sweep_stats
 from absmc_analysis.errors import AnalysisError
 from absmc_common.errors import AbsmcError
 
@@ -278,6 +289,136 @@ def compare(paths, out_dir='comparison', scenario=None, evaluation_start=None,
     return compared, out, figures
 
 
+# --- sweep directories ---------------------------------------------------------------------
+SWEEP_METRICS = ('rms_error', 'max_error', 'tv_u_per_s', 'ee_rms_error_m')
+
+
+def is_sweep(path):
+    """Whether path is a sweep's results directory."""
+    path = Path(path)
+    return (path / 'results.csv').is_file() and (path / 'cells').is_dir()
+
+
+def _chosen(metrics, names):
+    """Metric columns whose full name or last part is among names."""
+    return [m for m in metrics if m in names or m.rsplit('.', 1)[-1] in names]
+
+
+def _group_label(row, parameters):
+    label = plots.controller_label(row['controller'])
+    values = [f'{p[len(sweep_stats.PARAM_PREFIX):].rsplit(".", 1)[-1]}={row[p]}'
+              for p in parameters if row[p] not in ('', None)]
+    return '\n'.join([label] + values)
+
+
+def box_plot(rows, parameters, metric, unit, path):
+    """Box plot of a metric: one box per configuration, over its ok cells."""
+    groups = {}
+    for row in rows:
+        if row['status'] == sweep_stats.STATUS_OK and row[metric] is not None:
+            groups.setdefault(_group_label(row, parameters), []).append(row[metric])
+    figure = Figure(figsize=(max(4.0, 1.4 * len(groups) + 1.5), 4.0), dpi=plots.DPI)
+    axes = figure.add_subplot()
+    axes.boxplot(list(groups.values()), showmeans=True)
+    axes.set_xticks(range(1, len(groups) + 1), list(groups), fontsize=8)
+    values = [v for members in groups.values() for v in members]
+    if values and min(values) > 0 and max(values) > 100 * min(values):
+        axes.set_yscale('log')   # controllers orders of magnitude apart
+    axes.set_ylabel(f'{metric} ({unit})' if unit else metric)
+    axes.set_title(f'{metric}: {sum(map(len, groups.values()))} cells')
+    axes.grid(True, axis='y', alpha=0.3)
+    figure.tight_layout()
+    figure.savefig(path)
+
+
+def _units(sweep_dir, rows):
+    """Metric name -> unit, from the first cell's metrics.json that has them."""
+    import json
+    for row in rows:
+        try:
+            document = json.loads((Path(sweep_dir) / 'cells' / row['cell']
+                                   / 'metrics.json').read_text(encoding='utf-8'))
+        except (OSError, ValueError):
+            continue
+        units = dict(document.get('units', {}))
+        units.update(document.get('per_arm_units', {}), **document.get('box_units', {}))
+        return units
+    return {}
+
+
+def paired_markdown(paired_rows, parameters):
+    header = ['scenario', 'controller', 'baseline'] + [
+        p[len(sweep_stats.PARAM_PREFIX):] for p in parameters]
+    header += ['metric', 'pairs', 'ratio (geometric mean)', '95 % interval']
+    lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
+    for row in paired_rows:
+        interval = '-' if row['low'] is None else (
+            f'[{sweep_stats.format_number(row["low"])}, '
+            f'{sweep_stats.format_number(row["high"])}]')
+        cells = [row['scenario'], row['controller'], row['baseline']]
+        cells += [str(row[p]) for p in parameters]
+        cells += [row['metric'], str(row['pairs']), sweep_stats.format_number(row['ratio']),
+                  interval]
+        lines.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
+def compare_sweep(sweep_dir, out_dir, baseline=None, metric_names=SWEEP_METRICS):
+    """Interval table, paired comparison and box plots of a sweep directory.
+
+    Returns
+    -------
+    tuple
+        (summary rows, paired rows, figure file names, baseline).
+
+    Raises
+    ------
+    AnalysisError
+        For an unreadable table, an unknown baseline or metric names that match nothing.
+    """
+    rows, columns, metrics = sweep_stats.read_table(Path(sweep_dir) / 'results.csv')
+    chosen = _chosen(metrics, metric_names)
+    if not chosen:
+        raise AnalysisError(f'no metric of {str(sweep_dir)!r} matches '
+                            f'{", ".join(metric_names)}; it has: ' + ', '.join(metrics))
+    parameters = sweep_stats.parameter_columns(columns)
+    controllers = list(dict.fromkeys(r['controller'] for r in rows))
+    if baseline is None:
+        baseline = 'absmc' if 'absmc' in controllers else controllers[0]
+    summary = sweep_stats.summary(rows, columns, chosen)
+    paired = sweep_stats.paired(rows, columns, chosen, baseline)
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise AnalysisError(f'cannot create {str(out)!r}: {error.strerror}') from None
+    units = _units(sweep_dir, rows)
+    varying = [p for p in parameters if len({r[p] for r in rows}) > 1]
+    figures = []
+    for metric in chosen:
+        filename = 'box_' + metric.replace('.', '_').replace('/', '_') + '.png'
+        box_plot(rows, varying, metric, units.get(metric.rsplit('.', 1)[-1], ''),
+                 out / filename)
+        figures.append(filename)
+    sweep_stats.write_rows(out / 'summary.csv', summary, ['scenario', 'controller']
+                           + parameters + ['metric', 'n', 'excluded', 'mean', 'std', 'low',
+                                           'high'])
+    sweep_stats.write_rows(out / 'paired.csv', paired, ['scenario', 'controller', 'baseline']
+                           + parameters + ['metric', 'pairs', 'ratio', 'low', 'high'])
+    bad = sum(r['status'] != sweep_stats.STATUS_OK for r in rows)
+    lines = [f'# Comparison of sweep `{sweep_dir}`', '',
+             f'{len(rows)} cells, {bad} not ok (left out). Mean, sample standard deviation and '
+             '95 % Student-t interval of the mean over the seeds:', '',
+             sweep_stats.summary_markdown(summary, parameters), '',
+             f'## Paired comparison against {plots.controller_label(baseline)}', '',
+             'Per seed, controller / baseline in the same configuration; the geometric mean '
+             'of the ratios and its 95 % interval (t-interval of the log ratios):', '',
+             paired_markdown(paired, parameters), '', '## Box plots', '']
+    lines += [f'![{name}]({name})' for name in figures]
+    (out / 'sweep_comparison.md').write_text('\n'.join(lines) + '\n', encoding='utf-8')
+    return summary, paired, figures, baseline
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog=PROG, description='Compare runs: metrics and '
                                      "overlays (the paper's Fig. 3 for PID + RC and ABSMC).")
@@ -290,7 +431,13 @@ def main(argv=None):
     parser.add_argument('--controllers', nargs='+', metavar='TYPE',
                         help="controller type per run, in order ('-' keeps the run's)")
     parser.add_argument('--joints', nargs='+', metavar='NAME', help='joints to draw')
+    parser.add_argument('--baseline', metavar='TYPE',
+                        help='a sweep: the controller the paired comparison divides by')
+    parser.add_argument('--metrics', nargs='+', metavar='NAME',
+                        help='a sweep: metrics to compare (name or full column)')
     args = parser.parse_args(argv)
+    if len(args.runs) == 1 and is_sweep(args.runs[0]):
+        return _main_sweep(args)
     try:
         compared, out, figures = compare(args.runs, args.out, args.scenario,
                                          args.evaluation_start, args.controllers,
@@ -307,6 +454,23 @@ def main(argv=None):
               f'{worst:.3e} rad')
     print(f'{PROG}: wrote {out / "comparison.csv"}, {out / "comparison.md"} and '
           f'{len(figures)} figures')
+    return 0
+
+
+def _main_sweep(args):
+    try:
+        summary, paired, figures, baseline = compare_sweep(
+            args.runs[0], args.out, args.baseline, args.metrics or SWEEP_METRICS)
+    except AbsmcError as error:
+        print(f'{PROG}: error: {error}', file=sys.stderr)
+        return 2
+    for row in paired:
+        low, high = row['low'], row['high']
+        interval = '' if low is None else f' [{low:.3g}, {high:.3g}]'
+        print(f'{PROG}: {row["metric"]}: {row["controller"]} / {baseline} = '
+              f'{row["ratio"]:.3g}{interval} over {row["pairs"]} seeds')
+    print(f'{PROG}: wrote {Path(args.out) / "sweep_comparison.md"}, summary.csv, paired.csv '
+          f'and {len(figures)} box plots')
     return 0
 
 

@@ -248,6 +248,27 @@ def format_number(value):
     return '-' if value is None else f'{value:.4g}'
 
 
+def summary_markdown(summary_rows, parameters, metrics=None):
+    """The summary as a Markdown table (only ``metrics`` names when given)."""
+    header = ['scenario', 'controller'] + [p[len(PARAM_PREFIX):]
+                                           for p in parameters]
+    header += ['metric', 'n', 'mean', 'std', '95 % interval']
+    lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
+    for row in summary_rows:
+        if metrics and row['metric'].rsplit('.', 1)[-1] not in metrics:
+            continue
+        low, high = format_number(row['low']), format_number(
+            row['high'])
+        cells = [row['scenario'], row['controller']] + [str(row[p]) for p in parameters]
+        cells += [row['metric'], str(row['n']) + (f' (+{row["excluded"]} excluded)'
+                                                  if row['excluded'] else ''),
+                  format_number(row['mean']),
+                  format_number(row['std']),
+                  '-' if row['low'] is None else f'[{low}, {high}]']
+        lines.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
 def write_rows(path, rows, columns):
     """Write dict rows as CSV with these columns (None as empty)."""
     with open(path, 'w', encoding='utf-8', newline='') as stream:

@@ -76,27 +76,6 @@ def results_rows(cells, store):
     return rows, columns
 
 
-def summary_markdown(summary_rows, parameters, metrics=None):
-    """The summary as a Markdown table (only ``metrics`` names when given)."""
-    header = ['scenario', 'controller'] + [p[len(sweep_stats.PARAM_PREFIX):]
-                                           for p in parameters]
-    header += ['metric', 'n', 'mean', 'std', '95 % interval']
-    lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
-    for row in summary_rows:
-        if metrics and row['metric'].rsplit('.', 1)[-1] not in metrics:
-            continue
-        low, high = sweep_stats.format_number(row['low']), sweep_stats.format_number(
-            row['high'])
-        cells = [row['scenario'], row['controller']] + [str(row[p]) for p in parameters]
-        cells += [row['metric'], str(row['n']) + (f' (+{row["excluded"]} excluded)'
-                                                  if row['excluded'] else ''),
-                  sweep_stats.format_number(row['mean']),
-                  sweep_stats.format_number(row['std']),
-                  '-' if row['low'] is None else f'[{low}, {high}]']
-        lines.append('| ' + ' | '.join(cells) + ' |')
-    return '\n'.join(lines)
-
-
 def write_tables(cells, store):
     """results.csv, summary.csv and summary.md of DIR; return the summary's Markdown."""
     rows, columns = results_rows(cells, store)
@@ -111,7 +90,7 @@ def write_tables(cells, store):
     failed = [r for r in rows if r['status'] != sweep_stats.STATUS_OK]
     text = ['# Sweep summary', '', f'{len(rows)} cells, {len(failed)} not ok; mean, sample '
             'standard deviation and 95 % Student-t interval of the mean over the seeds.', '',
-            summary_markdown(summary, parameters), '']
+            sweep_stats.summary_markdown(summary, parameters), '']
     if failed:
         text += ['## Cells not ok', '', '| cell | status | controller | seed | error |',
                  '|---|---|---|---|---|']
@@ -119,7 +98,7 @@ def write_tables(cells, store):
                  f'{(r["error"] or "").replace("|", "/")} |' for r in failed]
         text.append('')
     (root / 'summary.md').write_text('\n'.join(text), encoding='utf-8')
-    return summary_markdown(summary, parameters, HEADLINE_METRICS)
+    return sweep_stats.summary_markdown(summary, parameters, HEADLINE_METRICS)
 
 
 def default_workers():
