@@ -8,7 +8,7 @@ rclpy's graph API and the nodes' parameter services; `bag info` reads the bag wi
 rclpy is imported only here, so `ros2 run` does not pay for it.
 
 Deviations, each for want of something the real CLI has: no daemon (every call discovers the
-graph itself, for --spin-time seconds and until the graph has been quiet for QUIET_S); echo's
+graph itself, for at least --spin-time seconds: see QUIET_S); echo's
 YAML is written by this module (rosidl_runtime_py is not on PyPI), in its layout; hz
 subscribes raw with a deeper queue than ros2cli's sensor-data profile, so that a loaded
 machine measures the rate rather than its own drops. Not a separate file per verb: the verbs
@@ -26,8 +26,13 @@ import time
 
 import yaml
 
-QUIET_S = 1.0            # discovery goes on until names have not changed for this long
-MAX_DISCOVERY_S = 5.0    # ... but not longer than this
+# Discovery of the whole graph goes on until it has not changed for QUIET_S: here a
+# participant that missed the first announcements was seen up to 2 s after the others (the
+# next ones come every few seconds). A verb about one topic or node waits for it, then for
+# TARGET_QUIET_S without a change (its endpoints). Neither longer than MAX_DISCOVERY_S.
+QUIET_S = 2.5
+TARGET_QUIET_S = 0.5
+MAX_DISCOVERY_S = 8.0
 SERVICE_TIMEOUT_S = 5.0  # a parameter service that has not answered by then is an error
 HZ_DEFAULT_WINDOW = 10000
 
@@ -40,8 +45,9 @@ class VerbError(Exception):
 class GraphNode:
     """A hidden rclpy node in a context of its own; waits for discovery on entry."""
 
-    def __init__(self, spin_time):
+    def __init__(self, spin_time, until=None):
         self.spin_time = spin_time
+        self.until = until
         self.context = None
         self.node = None
         self.executor = None
@@ -84,10 +90,12 @@ class GraphNode:
             current = self._snapshot()
             if current != last:
                 last, changed = current, now
-            # A graph with no other node yet is waited for longest: after its first
-            # announcements a participant repeats them only every few seconds.
-            others = len(current[0]) > 1
-            settled = (others and now - changed >= QUIET_S) or now - start >= MAX_DISCOVERY_S
+            if self.until is None:
+                # A graph with no other node yet is waited for longest.
+                settled = len(current[0]) > 1 and now - changed >= QUIET_S
+            else:
+                settled = self.until(self) and now - changed >= TARGET_QUIET_S
+            settled = settled or now - start >= MAX_DISCOVERY_S
             if now - start >= self.spin_time and settled:
                 return
 
@@ -119,6 +127,17 @@ class GraphNode:
                 return False
             self.executor.spin_once(timeout_sec=0.05)
         return True
+
+
+def has_topic(name):
+    """A discovery condition: ``name`` is in the graph."""
+    return lambda graph: any(n == name for n, _ in graph.node.get_topic_names_and_types())
+
+
+def has_node(name):
+    """A discovery condition: node ``name`` (absolute or relative) is in the graph."""
+    full = absolute_node_name(name)
+    return lambda graph: full in graph.node_names(include_hidden=True)
 
 
 def absolute_node_name(name):
@@ -212,6 +231,7 @@ def topic_list(args):
 
 
 def topic_info(args):
+    # The counts need the whole graph (a topic is known from its first endpoint).
     with GraphNode(args.spin_time) as graph:
         for name, types in graph.topics(include_hidden=True):
             if name == args.topic_name:
@@ -237,7 +257,7 @@ def _field_path(field):
 
 
 def topic_echo(args):
-    with GraphNode(args.spin_time) as graph:
+    with GraphNode(args.spin_time, has_topic(args.topic_name)) as graph:
         type_name = args.message_type or topic_type(graph, args.topic_name)
         if type_name is None:
             raise VerbError('Could not determine the type for the passed topic')
@@ -312,7 +332,7 @@ class RateMeter:
 def topic_hz(args):
     from rclpy.clock import Clock, ClockType
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-    with GraphNode(args.spin_time) as graph:
+    with GraphNode(args.spin_time, has_topic(args.topic_name)) as graph:
         type_name = None
         while type_name is None:  # ros2cli's hz waits for the topic to be published
             type_name = topic_type(graph, args.topic_name)
@@ -357,7 +377,7 @@ def _print_names_and_types(items, include_hidden):
 
 
 def node_info(args):
-    with GraphNode(args.spin_time) as graph:
+    with GraphNode(args.spin_time, has_node(args.node_name)) as graph:
         full = absolute_node_name(args.node_name)
         if not graph.wait_for_node(full, 0.0):
             raise VerbError(f"Unable to find node '{args.node_name}'")
@@ -449,7 +469,8 @@ def _node_for_param(graph, args):
 
 
 def param_list(args):
-    with GraphNode(args.spin_time) as graph:
+    with GraphNode(args.spin_time, has_node(args.node_name) if args.node_name else None) \
+            as graph:
         if args.node_name:
             nodes = [_node_for_param(graph, args)]
         else:
@@ -470,7 +491,7 @@ def param_list(args):
 
 
 def param_get(args):
-    with GraphNode(args.spin_time) as graph:
+    with GraphNode(args.spin_time, has_node(args.node_name)) as graph:
         node_name = _node_for_param(graph, args)
         values = _get_values(graph, node_name, [args.parameter_name])
     if not values:
@@ -493,7 +514,7 @@ def param_set(args):
     from rcl_interfaces.msg import Parameter
     from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import get_parameter_value
-    with GraphNode(args.spin_time) as graph:
+    with GraphNode(args.spin_time, has_node(args.node_name)) as graph:
         node_name = _node_for_param(graph, args)
         parameter = Parameter(name=args.parameter_name,
                               value=get_parameter_value(string_value=args.value))
@@ -510,7 +531,7 @@ def param_set(args):
 
 
 def param_describe(args):
-    with GraphNode(args.spin_time) as graph:
+    with GraphNode(args.spin_time, has_node(args.node_name)) as graph:
         node_name = _node_for_param(graph, args)
         descriptors = _describe(graph, node_name, args.parameter_names)
     for descriptor in descriptors:
@@ -533,7 +554,7 @@ def param_describe(args):
 
 
 def param_dump(args):
-    with GraphNode(args.spin_time) as graph:
+    with GraphNode(args.spin_time, has_node(args.node_name)) as graph:
         node_name = _node_for_param(graph, args)
         names = _list_names(graph, node_name)
         values = _get_values(graph, node_name, names) if names else []
@@ -579,27 +600,28 @@ def bag_info(args):
         raise VerbError(f"'{path}' is not a readable rosbag2 bag: "
                         f'{str(error).splitlines()[0] if str(error) else error!r}') from None
     try:
-        metadata = reader.metadata
-        files = metadata.get('relative_file_paths', [])
+        # rosbags checked the bag; the file list and storage id are its metadata's own words.
+        info = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+        files = info.get('relative_file_paths', [])
         size = sum((path / f).stat().st_size for f in files if (path / f).exists())
-        start = metadata['starting_time']['nanoseconds_since_epoch']
-        duration = metadata['duration']['nanoseconds']
-        topics = sorted(metadata.get('topics_with_message_count', []),
-                        key=lambda t: t['topic_metadata']['name'])
+        # As recorded (rosbags' duration counts one more nanosecond).
+        start = info['starting_time']['nanoseconds_since_epoch']
+        duration = info['duration']['nanoseconds']
         indent = ' ' * 19
         lines = ['', 'Files:             ' + ('\n' + indent).join(files)]
         seconds, fraction = divmod(duration, 1_000_000_000)
         lines += [f'Bag size:          {_format_size(size)}',
-                  f'Storage id:        {metadata.get("storage_identifier", "")}',
-                  f'ROS Distro:        {metadata.get("ros_distro") or "unknown"}',
+                  f'Storage id:        {info.get("storage_identifier", "")}',
+                  f'ROS Distro:        {reader.ros_distro or "unknown"}',
                   f'Duration:          {seconds}.{fraction:09d}s',
                   f'Start:             {_format_time(start)}',
                   f'End:               {_format_time(start + duration)}',
-                  f'Messages:          {metadata.get("message_count", 0)}']
-        entries = [f'Topic: {t["topic_metadata"]["name"]} | Type: {t["topic_metadata"]["type"]}'
-                   f' | Count: {t["message_count"]} | Serialization Format: '
-                   f'{t["topic_metadata"].get("serialization_format", "cdr")}'
-                   for t in topics]
+                  f'Messages:          {reader.message_count}']
+        formats = {c.topic: getattr(c.ext, 'serialization_format', 'cdr')
+                   for c in reader.connections}
+        entries = [f'Topic: {name} | Type: {topic.msgtype} | Count: {topic.msgcount} | '
+                   f'Serialization Format: {formats.get(name, "cdr")}'
+                   for name, topic in sorted(reader.topics.items())]
         lines.append('Topic information: ' + ('\n' + indent).join(entries))
         lines += ['Service:           0', 'Service information: ']
         print('\n'.join(lines))
