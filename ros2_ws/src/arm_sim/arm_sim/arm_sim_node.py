@@ -9,6 +9,11 @@ the controller's command publisher, every input of the controller, observer and 
 nodes published, every subscriber of arm_sim's topics matched); realtime mode then holds
 sample 0 until the controller's command for it has arrived (startup_timeout bounds both).
 
+Sensors: /joint_states and /motor_states carry what the plant's sensors report
+(plant.measured_state); when they are not ideal the true state goes on
+graph.TOPIC_TRUE_JOINT_STATES and graph.TOPIC_TRUE_MOTOR_STATES, published with the
+evaluation topics (same stamps and layouts).
+
 Commands carry the sample they answer (absmc_common.graph.command_label): a valid command
 without that stamp (another publisher's) is refused as a stray, counted and logged; in
 lockstep, a command for another sample than the current one means that the pairing of
@@ -90,6 +95,15 @@ class ArmSimNode(Node):
         self._motor_encoder = MultiArrayEncoder((('quantity', 2), ('joint', n)))
         self._truth_encoder = MultiArrayEncoder((('channel', 2), ('joint', n)))
         self._motor_values = np.zeros((2, n))
+        # A realistic plant's sensors: /joint_states and /motor_states carry the measurement,
+        # the ground-truth topics the true state (same stamps and layouts).
+        self._true_pubs = None
+        if not self.plant.sensors_ideal:
+            self._true_pubs = (
+                self.create_publisher(JointState, graph.TOPIC_TRUE_JOINT_STATES, GRAPH_QOS),
+                self.create_publisher(Float64MultiArray, graph.TOPIC_TRUE_MOTOR_STATES,
+                                      GRAPH_QOS))
+            self._true_motor_values = np.zeros((2, n))
         self._command_decoder = CommandDecoder(n)
         self._command_sub = self.create_subscription(
             Float64MultiArray, graph.TOPIC_COMMANDS, self._on_command, GRAPH_QOS, raw=True)
@@ -152,7 +166,8 @@ class ArmSimNode(Node):
             return f'no {graph.NODE_CONTROLLER} publisher on {graph.TOPIC_COMMANDS} appeared'
         if self._command_sub.get_publisher_count() < 1:
             return f'the {graph.TOPIC_COMMANDS} publisher did not match'
-        for publisher in (self._clock_pub, self._joint_pub, self._motor_pub, self._truth_pub):
+        for publisher in (self._clock_pub, self._joint_pub, self._motor_pub, self._truth_pub,
+                          *(self._true_pubs or ())):
             known = len(self.get_subscriptions_info_by_topic(publisher.topic_name))
             if publisher.get_subscription_count() < known:
                 return (f'{publisher.get_subscription_count()} of the {known} subscribers of '
@@ -218,7 +233,7 @@ class ArmSimNode(Node):
         plant = self.plant
         t_ns = plant.time_ns
         self._clock_pub.publish(self._clock_encoder.encode(t_ns))
-        q, dq, i = plant.state
+        q, dq, i = plant.measured_state
         self._joint_pub.publish(
             self._joint_encoder.encode(t_ns, q, dq, plant.model.torque_per_amp * i))
         self._motor_values[0] = i
@@ -239,6 +254,14 @@ class ArmSimNode(Node):
         plant = self.plant
         t_ns = plant.time_ns
         self._truth_pub.publish(self._truth_encoder.encode(plant.true_disturbance()))
+        if self._true_pubs is not None:
+            q, dq, i = plant.state
+            joint_pub, motor_pub = self._true_pubs
+            joint_pub.publish(
+                self._joint_encoder.encode(t_ns, q, dq, plant.model.torque_per_amp * i))
+            self._true_motor_values[0] = i
+            self._true_motor_values[1] = self.applied
+            motor_pub.publish(self._motor_encoder.encode(self._true_motor_values))
         if self._ee_pose_pubs:
             poses = plant.end_effector_poses()
             for side, (publisher, encoder) in self._ee_pose_pubs.items():

@@ -71,16 +71,17 @@ class PowerStage:
         self.slew_step = arrays['drive.slew_rate'] * float(period)
         self.delay = int(command_delay)
         self._supply_on = bool(np.any(self.supply > 0.0))
-        self._supply = np.where(self.supply > 0.0, self.supply, np.inf)
+        self._supply = np.where(self.supply > 0.0, self.supply, np.inf).tolist()
         self._peak_on = bool(np.any(self.peak > 0.0))
+        self._peak = np.where(self.peak > 0.0, self.peak, np.inf).tolist()
         self._slew_on = bool(np.any(self.slew_step > 0.0))
-        self._slew = np.where(self.slew_step > 0.0, self.slew_step, np.inf)
+        self._slew = np.where(self.slew_step > 0.0, self.slew_step, np.inf).tolist()
         decay = np.exp(-r * float(period) / np.asarray(inductance, dtype=float))
-        self._decay = decay
-        self._gain = r / (1.0 - decay)
-        self._back_emf = np.asarray(back_emf, dtype=float)
+        self._decay = decay.tolist()
+        self._gain = (r / (1.0 - decay)).tolist()
+        self._back_emf = np.broadcast_to(np.asarray(back_emf, dtype=float), (n,)).tolist()
         self._queue = deque(np.zeros(n) for _ in range(self.delay))
-        self._previous = np.zeros(n)
+        self._previous = [0.0] * n
         self.saturated_samples = 0
         self.current_limited_samples = 0
 
@@ -90,11 +91,17 @@ class PowerStage:
         return not (self._supply_on or self._peak_on or self._slew_on or self.delay)
 
     def foldback_band(self, velocity, current):
-        """(lower, upper) voltages (n,) that keep |i| <= peak_current over the sample, V."""
-        emf = self._back_emf * velocity
-        held = current * self._decay
-        peak = np.where(self.peak > 0.0, self.peak, np.inf)
-        return (self._gain * (-peak - held) + emf, self._gain * (peak - held) + emf)
+        """(lower, upper) voltages (n,) that keep |i| <= peak_current over the sample, V.
+
+        Parameters
+        ----------
+        velocity, current : array_like, shape (n,)
+            dq (rad/s) and i (A) at the sample's start.
+        """
+        emf = np.asarray(self._back_emf) * np.asarray(velocity, dtype=float)
+        held = np.asarray(current, dtype=float) * np.asarray(self._decay)
+        gain, peak = np.asarray(self._gain), np.asarray(self._peak)
+        return gain * (-peak - held) + emf, gain * (peak - held) + emf
 
     def apply(self, command, velocity, current):
         """The voltages (n,) applied over the coming sample for ``command`` (n,), V.
@@ -110,21 +117,25 @@ class PowerStage:
         if self.delay:
             self._queue.append(np.array(command, dtype=float))
             u = self._queue.popleft()
+        # Per joint on floats (numpy's per-call cost exceeds the arithmetic for few joints).
+        u = u.tolist()
         if self._slew_on:
-            u = np.clip(u, self._previous - self._slew, self._previous + self._slew)
+            u = [min(max(x, p - s), p + s) for x, p, s in zip(u, self._previous, self._slew)]
         if self._supply_on:
-            clamped = np.clip(u, -self._supply, self._supply)
-            self.saturated_samples += bool(np.any(clamped != u))
+            clamped = [min(max(x, -s), s) for x, s in zip(u, self._supply)]
+            self.saturated_samples += clamped != u
             u = clamped
         if self._peak_on:
-            lower, upper = self.foldback_band(velocity, current)
-            if self._supply_on:
+            folded = []
+            for x, v, c, k, g, e, p, s in zip(u, velocity.tolist(), current.tolist(),
+                                              self._back_emf, self._gain, self._decay,
+                                              self._peak, self._supply):
+                emf, held = k * v, c * e
                 # The foldback can only lower the magnitude the supply allows.
-                lower = np.clip(lower, -self._supply, self._supply)
-                upper = np.clip(upper, -self._supply, self._supply)
-            folded = np.clip(u, lower, upper)
-            self.current_limited_samples += bool(np.any(folded != u))
+                lower = min(max(g * (-p - held) + emf, -s), s)
+                upper = min(max(g * (p - held) + emf, -s), s)
+                folded.append(min(max(x, lower), upper))
+            self.current_limited_samples += folded != u
             u = folded
-        u = np.array(u, dtype=float)
         self._previous = u
-        return u
+        return np.array(u)

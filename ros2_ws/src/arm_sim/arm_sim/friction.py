@@ -143,20 +143,28 @@ def _rk4(x, h, u, d2, d3, coefficients, friction, direction):
     """One RK4 step of (q, dq, i) with the friction's sign held at ``direction``."""
     a, b, c, g, r_l, kb_l = coefficients
     fc, fs, vs = friction
+    # Written out on floats (this runs 4 times per joint per sample).
+    # Without a Stribeck velocity the drop is 0 (and exp(0) = 1 harmless).
+    drop = direction * (fs - fc) if vs > 0.0 else 0.0
+    inverse = 1.0 / (vs * vs) if vs > 0.0 else 0.0
+    base = direction * fc
     q, dq, i = x
     d2a, d2m, d2b = d2
     d3a, d3m, d3b = d3
-
-    def rate(qs, ws, js, d2s, d3s):
-        return (ws, a * js - b * ws + c * math.sin(qs) + d2s
-                - direction * level(fc, fs, vs, abs(ws)),
-                -r_l * js - kb_l * ws + g * (u - d3s))
-
-    q1, w1, i1 = rate(q, dq, i, d2a, d3a)
-    q2, w2, i2 = rate(q + 0.5 * h * q1, dq + 0.5 * h * w1, i + 0.5 * h * i1, d2m, d3m)
-    q3, w3, i3 = rate(q + 0.5 * h * q2, dq + 0.5 * h * w2, i + 0.5 * h * i2, d2m, d3m)
-    q4, w4, i4 = rate(q + h * q3, dq + h * w3, i + h * i3, d2b, d3b)
-    return (q + (h / 6.0) * (q1 + 2.0 * q2 + 2.0 * q3 + q4),
+    exp = math.exp
+    sin = math.sin
+    w1 = a * i - b * dq + c * sin(q) + d2a - base - drop * exp(-dq * dq * inverse)
+    i1 = -r_l * i - kb_l * dq + g * (u - d3a)
+    qa, wa, ia = q + 0.5 * h * dq, dq + 0.5 * h * w1, i + 0.5 * h * i1
+    w2 = a * ia - b * wa + c * sin(qa) + d2m - base - drop * exp(-wa * wa * inverse)
+    i2 = -r_l * ia - kb_l * wa + g * (u - d3m)
+    qb, wb, ib = q + 0.5 * h * wa, dq + 0.5 * h * w2, i + 0.5 * h * i2
+    w3 = a * ib - b * wb + c * sin(qb) + d2m - base - drop * exp(-wb * wb * inverse)
+    i3 = -r_l * ib - kb_l * wb + g * (u - d3m)
+    qc, wc, ic = q + h * wb, dq + h * w3, i + h * i3
+    w4 = a * ic - b * wc + c * sin(qc) + d2b - base - drop * exp(-wc * wc * inverse)
+    i4 = -r_l * ic - kb_l * wc + g * (u - d3b)
+    return (q + (h / 6.0) * (dq + 2.0 * wa + 2.0 * wb + wc),
             dq + (h / 6.0) * (w1 + 2.0 * w2 + 2.0 * w3 + w4),
             i + (h / 6.0) * (i1 + 2.0 * i2 + 2.0 * i3 + i4))
 

@@ -214,6 +214,8 @@ class AnalyticJointPlant(DriveLimited):
         if self.friction is not None:
             mt = model.torque_per_amp / model.a if inertia is None else inertia
             self._friction_levels = self.friction.scaled(mt)
+            self._joint_coefficients = tuple(zip(*(np.asarray(c, float).tolist() for c in (
+                model.a, model.b, model.c, model.g, model.r_over_l, model.kb_over_l))))
 
     @property
     def joint_count(self):
@@ -315,11 +317,9 @@ class AnalyticJointPlant(DriveLimited):
 
     def _step_with_friction(self, u, h, d2_stages, d3_stages):
         """One sample with stick/slip friction (arm_sim.friction.stick_slip_substep)."""
-        m = self.model
         state = self.state.copy()
         for j in range(self.joint_count):
-            coefficients = (float(m.a[j]), float(m.b[j]), float(m.c[j]), float(m.g[j]),
-                            float(m.r_over_l[j]), float(m.kb_over_l[j]))
+            coefficients = self._joint_coefficients[j]
             levels = self._friction_levels[j]
             uj = float(u[j])
             d2, d3 = d2_stages[j], d3_stages[j]

@@ -119,6 +119,10 @@ class Sensors:
         self.delay = int(delay)
         self.seed = int(seed)
         self._noise_on = bool(np.any(self.noise > 0.0))
+        self._resolution = self.resolution.tolist()
+        self._noise = self.noise.tolist()
+        self._lsb = self.lsb.tolist()
+        self._full_scale = self.full_scale.tolist()
         self._generators = [np.random.default_rng(child) for child in
                             np.random.SeedSequence(self.seed).spawn(n)]
         self._history = deque(maxlen=self.delay + 1)
@@ -138,23 +142,29 @@ class Sensors:
         Call once per sample, in order (the velocity estimate, the noise generators and the
         delay line advance by one sample per call).
         """
-        q, dq, i = (np.array(row, dtype=float) for row in state)
-        position = quantise(q, self.resolution)
+        # Per joint on floats: for the few joints of these plants numpy's per-call cost
+        # would exceed the arithmetic.
+        q, dq, i = (row.tolist() for row in np.asarray(state, dtype=float))
+        floor = math.floor
+        position = [floor(x / r + 0.5) * r if r > 0.0 else x
+                    for x, r in zip(q, self._resolution)]
         if self.velocity_source == 'difference':
             if self._previous_position is None:
-                raw = dq
-                self._velocity = dq.copy()
+                self._velocity = list(dq)
             else:
-                raw = (position - self._previous_position) / self.period
-            self._velocity = self._velocity + self.alpha * (raw - self._velocity)
+                alpha, rate = self.alpha, 1.0 / self.period
+                self._velocity = [v + alpha * ((x - p) * rate - v) for v, x, p in zip(
+                    self._velocity, position, self._previous_position)]
             velocity = self._velocity
         else:
             velocity = dq
         self._previous_position = position
         if self._noise_on:
-            i = i + self.noise * np.array([g.standard_normal() for g in self._generators])
+            i = [x + sigma * g.standard_normal()
+                 for x, sigma, g in zip(i, self._noise, self._generators)]
         if self.adc_bits:
-            i = np.clip(quantise(i, self.lsb), -self.full_scale, self.full_scale)
-        self._history.append(np.vstack((position, velocity, i)))
+            i = [min(max(floor(x / lsb + 0.5) * lsb, -fs), fs)
+                 for x, lsb, fs in zip(i, self._lsb, self._full_scale)]
+        self._history.append(np.array((position, velocity, i)))
         self.measurement = self._history[0]
         return self.measurement

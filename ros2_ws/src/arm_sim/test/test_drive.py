@@ -1,0 +1,89 @@
+"""The drive's power stage: supply clamp, current foldback, slew, delay; in the plant."""
+
+import math
+
+import numpy as np
+import pytest
+
+from absmc_common.motor_model import TABLE_I
+from absmc_common.parameters import validate
+from arm_sim.config import build_plant, PARAMETERS
+from arm_sim.drive import PowerStage
+from arm_sim.errors import ArmSimError
+
+R, KB, L = TABLE_I['R'], TABLE_I['Kb'], TABLE_I['L']
+TS = 1e-3
+
+
+def stage(**kwargs):
+    return PowerStage([R], [KB], [L], TS, **kwargs)
+
+
+def test_all_off_is_ideal_and_returns_the_command():
+    power = stage()
+    assert power.ideal
+    assert power.apply(np.array([123.0]), np.zeros(1), np.zeros(1)).tolist() == [123.0]
+
+
+def test_voltage_clamped_at_the_supply():
+    power = stage(supply_voltage=48.0)
+    assert power.apply(np.array([60.0]), np.zeros(1), np.zeros(1)).tolist() == [48.0]
+    assert power.apply(np.array([-50.0]), np.zeros(1), np.zeros(1)).tolist() == [-48.0]
+    assert power.apply(np.array([12.5]), np.zeros(1), np.zeros(1)).tolist() == [12.5]
+    assert power.saturated_samples == 2
+
+
+def test_current_foldback_by_hand():
+    # i0 = 2 A, dq = 10 rad/s, Ipk = 3 A: e = exp(-R*Ts/L) = exp(-0.075), the largest
+    # voltage is R*(Ipk - i0*e)/(1 - e) + Kb*dq; the smallest R*(-Ipk - i0*e)/(1 - e) + Kb*dq.
+    power = stage(supply_voltage=48.0, peak_current=3.0)
+    e = math.exp(-R * TS / L)
+    upper = R * (3.0 - 2.0 * e) / (1.0 - e) + KB * 10.0
+    lower = R * (-3.0 - 2.0 * e) / (1.0 - e) + KB * 10.0
+    assert power.apply(np.array([40.0]), np.array([10.0]), np.array([2.0]))[0] == \
+        pytest.approx(upper, rel=1e-14)
+    assert power.apply(np.array([-40.0]), np.array([10.0]), np.array([2.0]))[0] == \
+        pytest.approx(lower, rel=1e-14)
+    assert power.apply(np.array([1.0]), np.array([10.0]), np.array([2.0]))[0] == 1.0
+    assert power.current_limited_samples == 2
+    # That voltage brings the current exactly to the peak at the end of the sample (the
+    # exact solution of L*i' = -R*i - Kb*dq + u over Ts with dq held).
+    i_end = (upper - KB * 10.0) / R + (2.0 - (upper - KB * 10.0) / R) * e
+    assert i_end == pytest.approx(3.0, rel=1e-12)
+
+
+def test_slew_and_delay():
+    power = stage(slew_rate=1000.0, command_delay=2)       # 1 V per 1 ms sample
+    out = [power.apply(np.array([u]), np.zeros(1), np.zeros(1))[0]
+           for u in (5.0, 5.0, 5.0, 5.0, 5.0, -5.0)]
+    # Two samples of delay (zeros), then the 5 V step slewed at 1 V per sample.
+    assert out == [0.0, 0.0, 1.0, 2.0, 3.0, 4.0]
+
+
+def test_bad_values_refused():
+    with pytest.raises(ArmSimError, match='drive.supply_voltage'):
+        stage(supply_voltage=-1.0)
+    with pytest.raises(ArmSimError, match='drive.command_delay'):
+        stage(command_delay=1.5)
+
+
+def paper_plant(**overrides):
+    values = validate(PARAMETERS, {'initial_position': [0.0], **overrides})
+    return build_plant(values, ['joint_1'], 1_000_000)
+
+
+def test_plant_reports_what_the_drive_applied_and_the_current_stays_at_the_peak():
+    plant = paper_plant(**{'drive.supply_voltage': [48.0], 'drive.peak_current': [2.5]})
+    peak = 0.0
+    for _ in range(200):
+        applied = plant.step([40.0])
+        assert abs(applied[0]) <= 48.0 and applied[0] < 40.0
+        peak = max(peak, abs(plant.state[2, 0]))
+    # The foldback holds the current at the peak (the back-EMF changes within a sample,
+    # so it may pass it by a hair).
+    assert peak == pytest.approx(2.5, rel=1e-3)
+    # Without the power stage the same command drives 40 V / 0.075 ohm toward 533 A.
+    ideal = paper_plant()
+    for _ in range(20):
+        assert ideal.step([40.0]).tolist() == [40.0]
+    assert ideal.state[2, 0] > 100.0
