@@ -101,7 +101,7 @@ class BacksteppingSlidingMode:
         default) uses the measurement as it is.
     acceleration_filter_hz : array_like, shape (n,)
         0 (the default): x2' in alpha2_dot from the model, ``a*x3 - b*x2 + c*sin(x1) +
-        D2_hat`` (spec); > 0: x2' is the filtered derivative of the measured dq with this
+        D2_hat`` (section 3); > 0: x2' is the filtered derivative of the measured dq with this
         corner in Hz.
     filter_order : {1, 2}
         Order of those filters (absmc_common.estimators).

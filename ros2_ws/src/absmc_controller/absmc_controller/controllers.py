@@ -76,7 +76,7 @@ def _backstepping_parameters(prefix, k, mu2, xi2, delta3, xi3, adaptive):
     return params
 
 
-# Defaults are the reference gains of spec section 6, except: absmc_no_ndo's xi3 (3 A, the
+# Defaults are the reference gains of control_law.md sec. 6, except: absmc_no_ndo's xi3 (3 A, the
 # smallest boundary layer that does not chatter at 1 kHz with Delta3 = 4500 A/s, with a 25 %
 # margin) and pid_rc's repetitive shape (phase lead 26 samples with the 41-tap Q, the lead
 # that makes the learning converge with the section-6 PID gains on the Table I joint).
