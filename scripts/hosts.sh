@@ -70,4 +70,9 @@ hosts_environment() {
     export ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
   fi
   export FASTDDS_BUILTIN_TRANSPORTS=UDPv4
+  # UDPv4 only, with 4 MiB socket buffers: with the system's default (208 KiB) a loaded
+  # machine's receive queues overflowed (RcvbufErrors), and a datagram lost that way is
+  # gone once 100 newer samples pushed it out of the writer's history (lost samples in the
+  # bag, in lockstep too). The kernel caps the size at net.core.rmem_max / wmem_max.
+  export FASTRTPS_DEFAULT_PROFILES_FILE=${FASTRTPS_DEFAULT_PROFILES_FILE:-$root/scripts/fastdds_udpv4.xml}
 }

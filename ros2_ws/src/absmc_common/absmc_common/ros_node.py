@@ -19,6 +19,7 @@ from absmc_common.sim_time import share_sim_time
 
 DRAIN_TIME = 0.2  # s spun after the last node finishes, for messages still queued
 SPIN_SLICE = 0.2  # s per executor call: how soon a stop request is noticed
+ACK_TIMEOUT = 2.0  # s a finished node waits for its reliable messages to be acknowledged
 
 
 def enable_stack_dumps():
@@ -165,6 +166,9 @@ def run_nodes(factories, args=None, label=None):
             # recorder in the same process): deliver it before they are destroyed.
             if len(nodes) > 1 and rclpy.ok():
                 executor.spin_until_future_complete(Future(), timeout_sec=DRAIN_TIME)
+            # Over UDP (another host, or FASTDDS_BUILTIN_TRANSPORTS=UDPv4) the last samples
+            # can still be unacknowledged: destroying the publishers would drop them.
+            wait_for_acknowledgements(nodes, ACK_TIMEOUT)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except AbsmcError as error:
@@ -175,6 +179,22 @@ def run_nodes(factories, args=None, label=None):
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+def wait_for_acknowledgements(nodes, timeout):
+    """Wait until every reliable subscriber has acknowledged the nodes' messages.
+
+    Bounded by ``timeout`` (s) in all: a subscriber that is gone (its host lost) costs the
+    rest of it, once.
+    """
+    from rclpy.duration import Duration
+    deadline = time.monotonic() + timeout
+    for node in nodes:
+        for publisher in node.publishers:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return
+            publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
 
 
 def run_node(node_class, args=None):
