@@ -113,8 +113,8 @@ def test_closed_loop_is_the_documented_error_system(gains):
 def test_sliding_variables_obey_the_error_system_exactly():
     """ds/dt along the true dynamics, by finite differences, at random states and times.
 
-    With constant D2, D3 known exactly and u the controller's output at (x, t), spec
-    section 3 gives s1' = -k1*s1 + s2, s2' = -s1 - k2*s2 + a*s3 - mu2*sat(s2),
+    With constant D2, D3 known exactly and u the controller's output at (x, t), the control
+    law's section 3 gives s1' = -k1*s1 + s2, s2' = -s1 - k2*s2 + a*s3 - mu2*sat(s2),
     s3' = -a*s2 - k3*s3 - Delta3*sat(s3), exactly (alpha2_dot is then exact). This checks
     every term of alpha1, alpha2, their derivatives and u, on three different joints.
     """

@@ -11,8 +11,8 @@ computes end-effector errors.
 Paths (arm base frames: left x forward, y down, z left; right x forward, y up, z right; a
 point (x, y, z) of the left frame mirrors to (x, -y, z) of the right frame):
 
-- :class:`CirclePath` (``circle``, the paper's experiment 1, erratum 7 of the control-law
-  spec): each hand runs round a circle of radius r in a plane of its base frame. The angle
+- :class:`CirclePath` (``circle``, the paper's experiment 1; docs/control_law.md, correction
+  7): each hand runs round a circle of radius r in a plane of its base frame. The angle
   starts from rest and reaches the nominal rate 2*pi/period with a septic smoothstep ramp
   of the rate over ``blend_time`` (the rate's first three derivatives are zero at both
   ends of the ramp, so the hand position is C4), runs at the nominal rate, and ramps down
