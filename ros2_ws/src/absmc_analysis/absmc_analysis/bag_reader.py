@@ -40,7 +40,9 @@ its last sample (trimmed, with a warning); an error after a warning carries the 
 A realistic plant (its sensors not ideal) also publishes its true state on
 graph.TOPIC_TRUE_JOINT_STATES and TOPIC_TRUE_MOTOR_STATES: when the bag has them, the
 trace's position, velocity and current are the truth (matched to the samples by stamp),
-which the metrics evaluate, and what the sensors reported is kept as ``measured_*``.
+which the metrics evaluate, and what the sensors reported is kept as ``measured_*``. The
+command is then the controller's (aligned by order; a realtime run keeps the applied
+voltage) and the voltage the drive applied is ``applied_voltage``.
 """
 
 import dataclasses
@@ -1032,6 +1034,14 @@ def _read_trace(path, scenario, controller, max_tail, data, alignment):
     applied = motors[1:k + 1, 1, :]
     command[:applied.shape[0]] = applied
     command[applied.shape[0]:] = commands[-1]
+    applied_voltage = None
+    if TOPIC_TRUE_JOINT_STATES in data:
+        # A realistic plant's drive applies what its supply, current limit and slew rate
+        # allow: the command is the controller's (one per sample, in order), the applied
+        # voltage is kept beside it (the last sample's was never applied), as offline.
+        applied_voltage = command
+        applied_voltage[applied.shape[0]:] = np.nan
+        command = commands[:k].copy()
     stamps = joints.fields['stamp_ns'][:k]
     ee_position, ee_reference = _end_effector_arrays(data, k)
     estimate = arrays.get(TOPIC_ESTIMATED_DISTURBANCES)
@@ -1045,7 +1055,7 @@ def _read_trace(path, scenario, controller, max_tail, data, alignment):
         estimated_disturbance=None if estimate is None else estimate[:k],
         diagnostics=None if diagnostics is None else diagnostics[:k],
         diagnostic_labels=labels, scenario=scenario, controller=controller,
-        ee_position=ee_position, ee_reference=ee_reference)
+        ee_position=ee_position, ee_reference=ee_reference, applied_voltage=applied_voltage)
 
 
 def _end_effector_arrays(data, k, stamps=None):

@@ -56,7 +56,8 @@ _TRACE_KEYS = ('time', 'joint_names', 'position', 'velocity', 'current', 'refere
 # Optional arrays, saved and loaded when present.
 _OPTIONAL_KEYS = ('estimated_disturbance', 'diagnostics', 'ee_position', 'ee_reference',
                   'wrist_wrench', 'box_pose', 'box_closure_wrench', 'box_closure_error',
-                  'measured_position', 'measured_velocity', 'measured_current')
+                  'measured_position', 'measured_velocity', 'measured_current',
+                  'applied_voltage')
 
 
 @dataclass
@@ -100,6 +101,10 @@ class Trace:
         What the sensors reported (rad, rad/s, A), what the observer and controller saw,
         when it differs from the truth (a realistic plant); position, velocity and current
         are then the true state, which the metrics evaluate. None with ideal sensors.
+    applied_voltage : ndarray, shape (K, n) or None
+        With measured_*: the voltage the drive applied over [t_k, t_k+1] in V (its supply,
+        current limit and slew rate may make it differ from the command); NaN for the last
+        sample, whose command is never applied.
     """
 
     time: np.ndarray
@@ -124,6 +129,7 @@ class Trace:
     measured_position: np.ndarray = None
     measured_velocity: np.ndarray = None
     measured_current: np.ndarray = None
+    applied_voltage: np.ndarray = None
 
     def save(self, path):
         """Write the trace as a compressed .npz file."""

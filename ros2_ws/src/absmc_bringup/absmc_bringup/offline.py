@@ -9,7 +9,8 @@ Step order per sample k (``docs/graph.md``):
 5. the plant applies u_k over [t_k, t_k+1].
 
 The trace keeps the true state x_k (the metrics evaluate it) and, when the sensors are not
-ideal, the measurement beside it (``measured_*``). With ideal sensors y_k is x_k bit for bit.
+ideal, the measurement beside it (``measured_*``) and the voltage the drive applied
+(``applied_voltage``). With ideal sensors y_k is x_k bit for bit.
 
 With the dual-arm plant the trace also records, at sample k (before step 5, so nothing
 changes the run), each end effector's position in its arm's base frame, the wrist
@@ -77,7 +78,7 @@ def run(scenario, controller_type=None):
         raise
     time, state, reference, command, truth, estimate, diagnostics = (
         arrays[key] for key in _JOINT_FIELDS)
-    measured = arrays.get('measured')
+    measured, applied_voltage = arrays.get('measured'), arrays.get('applied_voltage')
     recorder = _CartesianRecorder(plant, trajectory, {key: arrays[key] for key in cartesian})
 
     q, dq, i = plant.measured_state
@@ -103,6 +104,8 @@ def run(scenario, controller_type=None):
         diagnostics[k] = controller.diagnostics
         recorder.record(k, t)
         applied = plant.step(u)     # after the drive's command limit, as arm_sim applies it
+        if applied_voltage is not None:
+            applied_voltage[k] = applied
     trace = Trace(time=time, joint_names=list(names), position=state[:, 0],
                   velocity=state[:, 1], current=state[:, 2], reference=reference,
                   command=command, true_disturbance=truth,
@@ -113,6 +116,8 @@ def run(scenario, controller_type=None):
     if measured is not None:
         trace.measured_position, trace.measured_velocity, trace.measured_current = (
             measured[:, 0], measured[:, 1], measured[:, 2])
+        applied_voltage[-1] = np.nan    # as in the graph, where the run ends before it
+        trace.applied_voltage = applied_voltage
     # The plant's counters, as arm_sim publishes them (no strays or watchdog offline).
     trace.plant_status = offline_plant_status(plant)
     return trace
@@ -153,7 +158,8 @@ _JOINT_FIELDS = ('time', 'state', 'reference', 'command', 'truth', 'estimate', '
 def trace_shapes(cores, steps, joint_count):
     """Shapes of a run's trace arrays: (joint arrays, Cartesian arrays), field -> shape.
 
-    The joint arrays include ``measured`` (K, 3, n) when the plant's sensors are not ideal.
+    The joint arrays include ``measured`` (K, 3, n) and ``applied_voltage`` (K, n) when the
+    plant's sensors are not ideal.
     """
     labels = cores.controller.DIAGNOSTIC_LABELS
     n = joint_count
@@ -162,6 +168,7 @@ def trace_shapes(cores, steps, joint_count):
               'diagnostics': (steps, len(labels), n)}
     if not cores.plant.sensors_ideal:
         shapes['measured'] = (steps, 3, n)
+        shapes['applied_voltage'] = (steps, n)
     return shapes, _CartesianRecorder.shapes(cores.plant, cores.trajectory, steps)
 
 
