@@ -107,12 +107,15 @@ class BacksteppingSlidingMode:
         Order of those filters (absmc_common.estimators).
     sample_period : float, optional
         Ts in s; needed when a filter is on.
+    current_limit : array_like, shape (n,)
+        Bound in A on the virtual control alpha2 (the drive's current limit less a margin),
+        with alpha2_dot = 0 where it binds; 0 (the default): no bound.
     """
 
     def __init__(self, model, k1, k2, k3, mu2, xi2, delta3, xi3, switching='sat',
                  use_observer=True, adaptive_delta3=None, velocity_filter_hz=0.0,
                  current_filter_hz=0.0, acceleration_filter_hz=0.0, filter_order=1,
-                 sample_period=None):
+                 sample_period=None, current_limit=0.0):
         n = model.joint_count
         self.model = model
         arrays = {}
@@ -154,6 +157,12 @@ class BacksteppingSlidingMode:
                 self._model_acceleration = corners['acceleration_filter_hz'] == 0.0
         except AbsmcError as error:
             raise ControllerError(f'controller filters: {error}') from None
+        limit = np.broadcast_to(np.asarray(current_limit, float), (n,))
+        if np.any(limit < 0.0) or not np.all(np.isfinite(limit)):
+            raise ControllerError(f'current_limit must be finite and >= 0 A, got {limit!r}')
+        self.current_limit = None
+        if np.any(limit > 0.0):
+            self.current_limit = np.where(limit > 0.0, limit, np.inf)
         self.diagnostics = np.zeros((4, n))
 
     DIAGNOSTIC_LABELS = ('s1', 's2', 's3', 'delta3')
@@ -211,6 +220,10 @@ class BacksteppingSlidingMode:
         sw2, sw2_slope = self._switch(s2, self.xi2)
         alpha2 = (-self.k2 * s2 - s1 + m.b * dq - m.c * sin_q + alpha1_dot - d2_hat
                   - self.mu2 * sw2) / m.a
+        if self.current_limit is not None:
+            # A current the drive cannot deliver is not asked for: s3 stays meaningful.
+            bound = np.abs(alpha2) > self.current_limit
+            alpha2 = np.clip(alpha2, -self.current_limit, self.current_limit)
         s3 = i - alpha2
 
         # x2' estimated from the model and D2_hat (D2_hat' taken as 0).
@@ -221,6 +234,8 @@ class BacksteppingSlidingMode:
         alpha1_ddot = -self.k1 * (dq_dot - yd2) + yd3
         alpha2_dot = (-self.k2 * s2_dot - (dq - yd1) + m.b * dq_dot - m.c * np.cos(q) * dq
                       + alpha1_ddot - self.mu2 * sw2_slope * s2_dot) / m.a
+        if self.current_limit is not None:
+            alpha2_dot = np.where(bound, 0.0, alpha2_dot)
 
         if self.adaptive_delta3 is not None:
             delta3 = self.adaptive_delta3.update(s3)

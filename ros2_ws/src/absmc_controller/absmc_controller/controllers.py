@@ -58,6 +58,8 @@ def _backstepping_parameters(prefix, k, mu2, xi2, delta3, xi3, adaptive):
               low=0.0),
         Param(f'{prefix}.filter_order', 1, 'order of those filters (critically damped)', '',
               low=1, high=2),
+        Param(f'{prefix}.current_limit', [0.0], 'bound on the virtual current alpha2 (the '
+              "drive's current limit less a margin); 0: none, per joint", 'A', low=0.0),
     ]
     if adaptive:
         params += [
@@ -160,7 +162,7 @@ def build_controller(values, joint_count, sample_period, controller_type=None):
     model = MotorJointModel.from_parameters(values, 'model', joint_count)
     gains = {key: joint_values(f'{name}.{key}') for key in ('k1', 'k2', 'k3', 'mu2', 'delta3')}
     filters = {key: joint_values(f'{name}.{key}') for key in (
-        'velocity_filter_hz', 'current_filter_hz', 'acceleration_filter_hz')}
+        'velocity_filter_hz', 'current_filter_hz', 'acceleration_filter_hz', 'current_limit')}
     filters.update(filter_order=values[f'{name}.filter_order'], sample_period=sample_period)
     if name == 'smc_sign':
         return BacksteppingSlidingMode(model, **gains, xi2=0.0, xi3=0.0, switching='sign',

@@ -205,3 +205,36 @@ def test_noise_winds_the_adaptive_gain_up_unless_filtered_and_dead_zoned_above_i
     assert results[0.005][1] > 95.0
     assert results[0.05][1] < 60.0
     assert results[0.05][0] < results[0.005][0] / 5.0
+
+
+def test_current_limit_bounds_alpha2_and_zeroes_its_derivative_where_it_binds():
+    limit = 1.0
+    limited = BacksteppingSlidingMode(MODEL, 50.0, 50.0, 150.0, 0.0, 0.5, 6.0, 0.05,
+                                      current_limit=limit)
+    free = BacksteppingSlidingMode(MODEL, 50.0, 50.0, 150.0, 0.0, 0.5, 6.0, 0.05)
+    m = MODEL
+    bound_samples = 0
+    for k in range(RECORDED['q'].shape[0]):
+        q, dq, i = RECORDED['q'][k, :1], RECORDED['dq'][k, :1], RECORDED['i'][k, :1]
+        reference, estimate = RECORDED['reference'][k, :, :1], RECORDED['estimate'][k, :, :1]
+        u = limited.step(q, dq, i, reference, estimate)
+        u_free = free.step(q, dq, i, reference, estimate)
+        alpha2 = i - free.diagnostics[2]
+        if abs(alpha2[0]) <= limit:
+            np.testing.assert_array_equal(u, u_free)
+            continue
+        bound_samples += 1
+        s2, s3 = limited.diagnostics[1], limited.diagnostics[2]
+        np.testing.assert_allclose(s3, i - np.sign(alpha2) * limit, rtol=0.0, atol=1e-12)
+        # alpha2_dot = 0 where the bound binds.
+        expected = (-150.0 * s3 - m.a * s2 - m.f(dq, i) - estimate[1]
+                    - 6.0 * s3 / np.sqrt(s3 * s3 + 0.05 ** 2)) / m.g
+        np.testing.assert_allclose(u, expected, rtol=1e-12, atol=1e-9)
+    assert 50 < bound_samples < RECORDED['q'].shape[0] - 50
+
+
+def test_current_limit_is_a_parameter_and_refuses_a_negative_bound():
+    controller = controller_for('absmc', **{'absmc.current_limit': [2.0, 0.0]})
+    np.testing.assert_array_equal(controller.current_limit, [2.0, np.inf])
+    with pytest.raises(ControllerError, match='current_limit'):
+        BacksteppingSlidingMode(MODEL, 1.0, 1.0, 1.0, 0.0, 0.5, 1.0, 0.05, current_limit=-1.0)
