@@ -82,6 +82,19 @@ PyBullet's step reproduces q'' and its wrist sensors read the hand and box loads
 PyBullet point-to-point or fixed constraint (createConstraint) would act with M instead of
 M + A (PyBullet does not know the armature, which is 17 times the link inertia at joint
 7), which is why the weld is solved here. The weld never breaks: it has no force limit.
+
+Friction (``friction``, arm_sim.friction: Coulomb + Stribeck with stiction) on coupled
+joints, at every physics step and at each sample (:meth:`DualArmPlant._stick_slip`): every
+joint at rest (velocity exactly 0) is first taken as stuck, a constraint row q''_j = 0
+beside the weld's rows, solved with the rest of the closed-chain dynamics as above; the row's
+multiplier is the friction torque that holds the joint. Joints whose holding torque exceeds
+their breakaway are released (friction sign(holding torque)*Fs on them) and the system is
+solved again, until every stuck joint is held within breakaway: the moving joints'
+accelerations follow from the constrained dynamics with the stuck ones locked. Moving joints
+get -sign(v)*level(|v|). After a physics step a stuck joint is reset to exactly its
+position and zero velocity (PyBullet's step leaves round-off), and a moving joint whose
+half-step velocity changed sign is stopped there (velocity 0), to be stuck or reversed by
+the next step's solve (the crossing resolved to one physics step).
 """
 
 from collections import namedtuple

@@ -48,6 +48,16 @@ This is second order in h (halving h divides the error by 4.0) and, at h = 0.25 
 rad for a link spinning at 23 rad/s (see test_pybullet_plant.py). There are no contacts
 and no constraints, so the solver settings (numSolverIterations, erp) play no part and are
 left at their defaults.
+
+Friction (``friction``, arm_sim.friction: Coulomb + Stribeck with stiction), per physics
+step, on the joints' own (decoupled) dynamics: a joint at rest whose net torque (motor,
+viscous, disturbances, gravity) is within breakaway is stuck: it gets the torque that
+cancels gravity and, after the step, is reset to exactly its position and zero velocity;
+beyond breakaway it slides with -sign(net)*Fs. A moving joint gets -sign(v)*level(|v|)
+(v the step's second-order velocity); when its half-step velocity changes sign over a step
+while the net torque is within breakaway, it stops there (position as integrated, velocity
+exactly 0) and is stuck from then on. So stiction is exact (no creep); the zero crossing is
+resolved to one physics step (the analytic plant locates it within the step).
 """
 
 import os
