@@ -1,8 +1,9 @@
 """The repository's docs stand on their own: nothing points outside it, no link is broken.
 
 A user has the repository only: its docs, README and code comments must not refer to
-the project's private specification folder (written here as two halves, so that this file
-does not match itself), and every relative Markdown link or image in README.md and
+the project's private specification folder or cite it by section (written here in halves,
+so that this file does not match itself; the sections are those of docs/control_law.md),
+and every relative Markdown link or image in README.md and
 docs/*.md must name a file that exists.
 """
 
@@ -11,7 +12,7 @@ from pathlib import Path
 import re
 
 ROOT = Path(__file__).resolve().parents[1]
-OUTSIDE_REFERENCES = ('..' + '/shared', 'shared' + '/spec')
+OUTSIDE_REFERENCES = ('..' + '/shared', 'shared' + '/spec', 'spec' + ' section')
 SCANNED_SUFFIXES = ('.py', '.md', '.yaml', '.sh')
 # Not the repository's own files: the virtualenv, colcon's output, run results, caches.
 EXCLUDED_PATHS = ('.venv', '.git', 'ros2_ws/build', 'ros2_ws/install', 'ros2_ws/log',
@@ -45,7 +46,7 @@ def outside_references(root):
     found = []
     for path in scanned_files(root):
         for number, line in enumerate(path.read_text(errors='replace').splitlines(), 1):
-            if any(reference in line for reference in OUTSIDE_REFERENCES):
+            if any(reference in line.lower() for reference in OUTSIDE_REFERENCES):
                 found.append(f'{path.relative_to(root)}:{number}: {line.strip()}')
     return found
 
@@ -101,10 +102,12 @@ def test_readme_and_design_notes_link_the_control_law():
 def test_the_checks_find_a_planted_reference_and_a_broken_link(tmp_path):
     (tmp_path / 'docs').mkdir()
     (tmp_path / 'module.py').write_text('"""See ' + OUTSIDE_REFERENCES[1] + '/x.md."""\n')
+    (tmp_path / 'module.sh').write_text('# Gains of ' + OUTSIDE_REFERENCES[2].title() + ' 6\n')
     (tmp_path / '.venv').mkdir()
     (tmp_path / '.venv' / 'ignored.py').write_text(OUTSIDE_REFERENCES[0] + '\n')
     assert outside_references(tmp_path) == [
-        'module.py:1: """See ' + OUTSIDE_REFERENCES[1] + '/x.md."""']
+        'module.py:1: """See ' + OUTSIDE_REFERENCES[1] + '/x.md."""',
+        'module.sh:1: # Gains of ' + OUTSIDE_REFERENCES[2].title() + ' 6']
     (tmp_path / 'docs' / 'here.md').write_text('exists\n')
     (tmp_path / 'README.md').write_text(
         '[ok](docs/here.md#part) ![gone](docs/missing.png) [web](https://example.org)\n'

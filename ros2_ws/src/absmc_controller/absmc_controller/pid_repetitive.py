@@ -1,6 +1,6 @@
 """PID with series plug-in repetitive control, the paper's baseline (ROS-free).
 
-Spec section 4::
+docs/control_law.md section 4::
 
     e[k] = yd[k] - q[k]
     v[k] = Q( v[k-N] + kr*e_l[k-N+m] )        (N: period in samples, m: phase lead)

@@ -85,9 +85,10 @@ def test_sliding_variables_converge_to_the_residual_set(case):
 def test_closed_loop_is_the_documented_error_system(gains):
     """With exact D, mu2 = Delta3 = 0: s' = A*s, A = [[-k1, 1, 0], [-1, -k2, a], [0, -a, -k3]].
 
-    Spec section 3. The s1-s2 and s2-s3 cross terms cancel in V' only with this A (erratum 4:
-    u needs -a*s2), which the decrease of V alone does not reveal at these gains. s' is
-    taken by central differences at Ts = 0.1 ms, where ZOH and differencing cost about 1 %.
+    docs/control_law.md section 3. The s1-s2 and s2-s3 cross terms cancel in V' only with
+    this A (correction 4: u needs -a*s2), which the decrease of V alone does not reveal at
+    these gains. s' is taken by central differences at Ts = 0.1 ms, where ZOH and differencing
+    cost about 1 %.
     """
     ts = 1e-4
     k1, k2, k3 = gains

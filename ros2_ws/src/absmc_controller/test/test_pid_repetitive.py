@@ -21,7 +21,7 @@ TS = 0.001  # s
 OMEGA = 2.0  # rad/s
 PERIOD = 2.0 * math.pi / OMEGA  # s
 PERIODS = 5
-# Spec section 6 PID gains; kr, m and the 41-tap Q meet sup |Q*(1 - kr*z^m*Tv)| = 0.85 < 1
+# control_law.md sec. 6 PID gains; kr, m and the 41-tap Q meet sup |Q*(1 - kr*z^m*Tv)| = 0.85 < 1
 # on the linearized loop (scripts/tune_pid_rc.py, rc_factor).
 GAINS = {'kp': 10.0, 'ki': 20.0, 'kd': 0.2}
 RC = {'period': PERIOD, 'learning_gain': 1.0, 'phase_lead': 26, 'filter_half_width': 20,
