@@ -49,7 +49,7 @@ RANGE_PREFIX = 'model_error_range.'
 MODEL_ERROR_PARAMETERS = ('motor.Kt', 'motor.Mt', 'motor.B', 'motor.N', 'motor.R',
                           'motor.Kb', 'motor.L', 'dual_arm.rotor_inertia', 'friction.coulomb',
                           'friction.breakaway')
-# The realistic profile's half-widths (cobot-class joints: +-10 to 30 % on inertia,
+# The realistic profile's half-widths (docs/robot.md, Realistic plant: +-10 to 30 % on inertia,
 # friction, R, L, Kb). Inertia 20 %: payload and CAD error; viscous and Coulomb friction
 # 30 %: harmonic-drive friction varies with temperature and wear by that much; R 10 %:
 # copper's 0.39 %/K over +-25 K; L, Kb, Kt 10 %: datasheet tolerance.
