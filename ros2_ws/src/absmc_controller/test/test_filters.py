@@ -188,10 +188,10 @@ def test_adaptive_gain_bounds_the_error_of_a_disturbance_three_times_the_design(
 
 
 def test_noise_winds_the_adaptive_gain_up_unless_filtered_and_dead_zoned_above_it():
-    """Spec: eps must sit above the ripple of s3. With 0.02 A of current noise the default
-    eps = 5 mA lets the noise drive Delta3 to its bound (2026-12-16: mean 100 A/s over
-    t >= 2 s, TV(u) 128 V/s); order-2 filters at 100 Hz and eps = 50 mA keep it off the
-    bound (mean 32 A/s, TV(u) 9 V/s)."""
+    """docs/control_law.md section 3: eps must sit above the ripple of s3. With 0.02 A of
+    current noise the default eps = 5 mA lets the noise drive Delta3 to its bound
+    (2026-12-16: mean 100 A/s over t >= 2 s, TV(u) 128 V/s); order-2 filters at 100 Hz
+    and eps = 50 mA keep it off the bound (mean 32 A/s, TV(u) 9 V/s)."""
     disturbance = ('joint_1 d3 sine amplitude=0.018 omega=1',)
     results = {}
     for eps, corner in ((0.005, 0.0), (0.05, 100.0)):
