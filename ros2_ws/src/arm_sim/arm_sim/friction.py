@@ -116,6 +116,22 @@ class JointFriction:
         """
         return (np.asarray(velocity) == 0.0) & (np.abs(net_torque) <= self.breakaway)
 
+    def torque(self, velocity, net_torque):
+        """The friction torque (n,) in N*m at a sample, by the stick/slip law.
+
+        Moving joints: :meth:`sliding_torque`; joints at rest: -net_torque where it is within
+        breakaway (stuck), else -sign(net_torque)*Fs (breaking away).
+
+        Parameters
+        ----------
+        velocity, net_torque : array_like, shape (n,)
+            rad/s, and every other torque on the joint in N*m.
+        """
+        velocity = np.asarray(velocity, dtype=float)
+        net = np.asarray(net_torque, dtype=float)
+        at_rest = np.where(np.abs(net) <= self.breakaway, -net, -np.sign(net) * self.breakaway)
+        return np.where(velocity == 0.0, at_rest, self.sliding_torque(velocity))
+
     def scaled(self, inertia):
         """Per-joint (Fc/Mt, Fs/Mt, vs) as Python float tuples, in rad/s² and rad/s.
 

@@ -240,11 +240,19 @@ class AnalyticJointPlant(DriveLimited):
         Returns
         -------
         ndarray, shape (2, n)
-            Row 0: D2 in rad/s²; row 1: D3 = -d3/L in A/s.
+            Row 0: D2 in rad/s² (injected, plus the stick/slip friction's acceleration when
+            it is on); row 1: D3 = -d3/L in A/s.
         """
         t = ns_to_s(self.time_ns)
         d3 = self.disturbances.evaluate('d3', t)
-        return np.vstack((self.d2_total(t), -d3 / self.model.inductance))
+        d2 = self.d2_total(t)
+        if self.friction is not None:
+            # The stick/slip friction is part of the lumped D2 (as the dual arm's, whose
+            # D2 is q''_true - phi2).
+            q, dq, i = self.state
+            mt = self.model.torque_per_amp / self.model.a
+            d2 = d2 + self.friction.torque(dq, mt * (self.model.phi2(q, dq, i) + d2)) / mt
+        return np.vstack((d2, -d3 / self.model.inductance))
 
     def _stage_disturbances(self, t0, h):
         """d2_total (rad/s²) and d3 (V) at the 2*substeps + 1 RK4 stage times, (m, n) each."""

@@ -352,7 +352,13 @@ class PyBulletSingleLinkPlant(DriveLimited, Closing):
         """
         t = ns_to_s(self.time_ns)
         d3 = self.disturbances.evaluate('d3', t)
-        return np.vstack((self.d2_total(t), -d3 / self.model.inductance))
+        d2 = self.d2_total(t)
+        if self.friction is not None:
+            # The stick/slip friction is part of the lumped D2 (as in the analytic plant).
+            q, dq, i = self._state
+            mt = self._inertia
+            d2 = d2 + self.friction.torque(dq, mt * (self.model.phi2(q, dq, i) + d2)) / mt
+        return np.vstack((d2, -d3 / self.model.inductance))
 
     # --- dynamics ------------------------------------------------------------------------
     def _external_torque(self, t):

@@ -42,6 +42,13 @@ def test_stuck_needs_rest_and_a_torque_within_breakaway():
     assert friction.stuck([0.0], [-BREAKAWAY]).tolist() == [True]
 
 
+def test_torque_at_a_sample_by_hand():
+    friction = JointFriction([COULOMB] * 4, [BREAKAWAY] * 4, [STRIBECK] * 4)
+    torque = friction.torque([0.0, 0.0, 0.0, 0.2], [0.3, -0.9, 0.8, 5.0])
+    sliding = -(COULOMB + (BREAKAWAY - COULOMB) * math.exp(-4.0))
+    assert torque.tolist() == [-0.3, BREAKAWAY, -0.8, sliding]
+
+
 def test_breakaway_zero_means_coulomb_and_below_coulomb_is_refused():
     assert JointFriction([0.5], [0.0], [0.0]).breakaway.tolist() == [0.5]
     with pytest.raises(ArmSimError, match='friction.breakaway'):
@@ -122,6 +129,10 @@ def test_joint_held_below_breakaway_for_one_second(plant_type):
             plant.step([0.05])
             assert plant.state[0, 0] == q0 and plant.state[1, 0] == 0.0
         assert plant.state[2, 0] == pytest.approx(0.05 / R, rel=1e-9)
+        # The lumped D2 includes the friction that holds the joint: q'' = phi2 + D2 = 0.
+        q, dq, i = plant.state
+        assert plant.true_disturbance()[0, 0] == pytest.approx(
+            -plant.model.phi2(q, dq, i)[0], rel=1e-12)
     finally:
         if hasattr(plant, 'close'):
             plant.close()
@@ -158,6 +169,8 @@ def test_steady_sliding_balances_coulomb_and_viscous(plant_type):
         kt, kb, b = TABLE_I['Kt'], TABLE_I['Kb'], TABLE_I['B']
         expected = (0.2 - R * COULOMB / kt) / (kb + R * b / kt)
         assert plant.state[1, 0] == pytest.approx(expected, rel=1e-6)
+        # D2 of a sliding joint: -Fc/Mt (the Stribeck term has vanished at this speed).
+        assert plant.true_disturbance()[0, 0] == pytest.approx(-COULOMB / MT, rel=1e-9)
     finally:
         if hasattr(plant, 'close'):
             plant.close()
