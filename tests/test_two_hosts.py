@@ -200,12 +200,24 @@ def test_a_half_second_partition_engages_and_releases_the_watchdog(tmp_path, hos
     assert any(RELEASED in text for stamp, text in log if stamp >= window['up']), (window, log)
     # 0.45 s of 1 ms ticks at 0 V, at least half of them stepped on a loaded machine.
     assert _watchdog_samples(out) >= 225
-    # The run reports it: not valid for the watchdog, metrics written from a readable bag.
+    # The bag is a complete rosbag2 file whichever host recorded it.
+    data = read_bag(out / 'bag', [graph.TOPIC_JOINT_STATES])
+    assert data.complete, data.warnings
+    stamps = data[graph.TOPIC_JOINT_STATES].fields['stamp_ns']
+    assert stamps[-1] == 2_999_000_000
+    if recorder == 'control':
+        # Recorded across the link: the samples of the partition that the plant's history
+        # (100 deep) could not resend are missing, and the run says how many.
+        assert int(np.max(np.diff(stamps))) > 100 * 1_000_000
+        assert re.search(r'the recording lost \d+ samples mid-run', err), err
+        assert code != 0, err
+        return
+    # The run reports it: not valid for the watchdog, metrics written from the bag.
     assert code == 3, err + _logs(out)
     assert re.search(r'the watchdog held 0 V in \d+ of 3000 samples', err), err
     metrics = json.loads((out / 'metrics.json').read_text())
     assert metrics['validity']['ok'] is False
     assert metrics['plant_status']['watchdog_samples'] == _watchdog_samples(out)
     trace = read_trace(out / 'bag')
-    assert trace.time.size + metrics.get('samples_lost', 0) >= 2990
+    assert trace.time.size + metrics.get('samples_lost', 0) == 3000
     assert np.all(np.isfinite(trace.position))
