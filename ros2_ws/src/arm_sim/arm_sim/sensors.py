@@ -15,8 +15,10 @@ What the plant reports for a sample, per joint, from the true state (q, dq, i):
   (b = 0: no quantisation);
 - delay: the whole measurement of d samples ago (the sample-0 measurement before that).
 
-Randomness: one numpy SeedSequence from the plant's seed, spawned into one child per random
-element (the current noise of joint j is child j), each a Generator of its own; when some
+Randomness: one numpy SeedSequence from the plant's seed, on a stream of its own
+(``SeedSequence(seed, spawn_key=(SENSOR_STREAM,))``, so that other users of the same seed,
+a model error drawn from it for example, never draw the same numbers), spawned into one
+child per random element (the current noise of joint j is child j), each a Generator; when some
 joint has noise, every joint's generator draws once per sample (sigma 0 or not), so the same
 seed gives the same numbers bit for bit. Sensors are sampled once
 per sample (:meth:`Sensors.sample`), so reading the measurement twice gives the same array.
@@ -30,6 +32,9 @@ import numpy as np
 from arm_sim.errors import ArmSimError
 
 VELOCITY_SOURCES = ('true', 'difference')
+# The sensors' branch of the seed's SeedSequence (an arbitrary key, far from the small
+# spawn indices 0, 1, ... that SeedSequence(seed).spawn() hands out).
+SENSOR_STREAM = 0x53454E53
 
 
 def encoder_resolution(counts, gear_ratio):
@@ -124,7 +129,7 @@ class Sensors:
         self._lsb = self.lsb.tolist()
         self._full_scale = self.full_scale.tolist()
         self._generators = [np.random.default_rng(child) for child in
-                            np.random.SeedSequence(self.seed).spawn(n)]
+                            np.random.SeedSequence(self.seed, spawn_key=(SENSOR_STREAM,)).spawn(n)]
         self._history = deque(maxlen=self.delay + 1)
         self._previous_position = None
         self._velocity = None

@@ -8,7 +8,7 @@ import pytest
 from absmc_common.parameters import validate
 from arm_sim.config import build_plant, PARAMETERS
 from arm_sim.errors import ArmSimError
-from arm_sim.sensors import encoder_resolution, Sensors
+from arm_sim.sensors import encoder_resolution, SENSOR_STREAM, Sensors
 
 TS = 1e-3
 
@@ -73,8 +73,9 @@ def test_noise_is_seeded_and_drawn_once_per_sample():
     assert not np.array_equal(a, c)
     # The standard deviations are the configured ones (200 draws: within 20 %).
     assert np.std(a, axis=0) == pytest.approx([0.1, 0.2], rel=0.2)
-    # Joint j draws from child j of the seed's SeedSequence.
-    child = np.random.default_rng(np.random.SeedSequence(7).spawn(2)[1])
+    # Joint j draws from child j of the sensors' stream of the seed's SeedSequence.
+    stream = np.random.SeedSequence(7, spawn_key=(SENSOR_STREAM,))
+    child = np.random.default_rng(stream.spawn(2)[1])
     assert a[0, 1] == 0.2 * child.standard_normal()
 
 
