@@ -6,14 +6,18 @@ What a drive applies to the motor for the command it received, per joint, in thi
 2. slew limit: at most slew_rate*Ts away from the voltage applied over the last sample;
 3. supply saturation: clamped to +-supply_voltage;
 4. current limit by voltage foldback: clamped to the band that keeps the motor current
-   within +-peak_current at the end of the sample. With the velocity dq and the current i0
-   at the sample's start and the voltage held, L*i' = -R*i - Kb*dq + u gives
-   i(Ts) = i_inf + (i0 - i_inf)*e, i_inf = (u - Kb*dq)/R, e = exp(-R*Ts/L); i(Ts) = +-Ipk
-   for u = R*(+-Ipk - i0*e)/(1 - e) + Kb*dq. The current moves monotonically toward i_inf
-   over the sample, so it stays within the band throughout (dq constant over the sample,
-   d3 = 0); a current already beyond the peak is driven back. This is the drive's fast
-   inner current loop, seen at the sample rate: it reads the true current and velocity
-   (a drive's own current loop runs far faster than the 1 kHz position loop).
+   within +-peak_current at the end of the sample. With the velocity dq, the current i0
+   and the voltage disturbance d3 at the sample's start and the voltage held,
+   L*i' = -R*i - Kb*dq + u - d3 gives i(Ts) = i_inf + (i0 - i_inf)*e,
+   i_inf = (u - d3 - Kb*dq)/R, e = exp(-R*Ts/L); i(Ts) = +-Ipk for
+   u = R*(+-Ipk - i0*e)/(1 - e) + Kb*dq + d3. The current moves monotonically toward i_inf
+   over the sample, so it stays within the band throughout (dq and d3 constant over the
+   sample); a current already beyond the peak is driven back. This is the drive's fast
+   inner current loop seen at the sample rate: a current loop is feedback, running far
+   faster than the 1 kHz position loop, so it holds its limit whatever the back-EMF and
+   the voltage disturbance are; it is modelled by the band computed from the true
+   current, velocity and d3 (a band that ignored d3 would cap the current at
+   Ipk - d3*(1 - e)/R instead: 2.5 - 0.96*d3 A on Table I's motor, below zero at 3 V).
 
 The command_limit guard of :class:`arm_sim.plant.DriveLimits` (bad input) acts before
 all of these and is separate.
@@ -90,20 +94,23 @@ class PowerStage:
         """True when every element is off: apply() returns its command unchanged."""
         return not (self._supply_on or self._peak_on or self._slew_on or self.delay)
 
-    def foldback_band(self, velocity, current):
+    def foldback_band(self, velocity, current, voltage_disturbance=0.0):
         """(lower, upper) voltages (n,) that keep |i| <= peak_current over the sample, V.
 
         Parameters
         ----------
         velocity, current : array_like, shape (n,)
             dq (rad/s) and i (A) at the sample's start.
+        voltage_disturbance : array_like, shape (n,)
+            d3 (V) at the sample's start.
         """
-        emf = np.asarray(self._back_emf) * np.asarray(velocity, dtype=float)
+        emf = (np.asarray(self._back_emf) * np.asarray(velocity, dtype=float)
+               + voltage_disturbance)
         held = np.asarray(current, dtype=float) * np.asarray(self._decay)
         gain, peak = np.asarray(self._gain), np.asarray(self._peak)
         return gain * (-peak - held) + emf, gain * (peak - held) + emf
 
-    def apply(self, command, velocity, current):
+    def apply(self, command, velocity, current, voltage_disturbance=None):
         """The voltages (n,) applied over the coming sample for ``command`` (n,), V.
 
         Parameters
@@ -112,6 +119,8 @@ class PowerStage:
             After the command_limit guard, V.
         velocity, current : ndarray, shape (n,)
             True joint velocity (rad/s) and motor current (A) at the sample's start.
+        voltage_disturbance : ndarray, shape (n,), optional
+            True d3 (V) at the sample's start (None: 0).
         """
         u = command
         if self.delay:
@@ -127,10 +136,12 @@ class PowerStage:
             u = clamped
         if self._peak_on:
             folded = []
-            for x, v, c, k, g, e, p, s in zip(u, velocity.tolist(), current.tolist(),
-                                              self._back_emf, self._gain, self._decay,
-                                              self._peak, self._supply):
-                emf, held = k * v, c * e
+            d3 = ([0.0] * len(u) if voltage_disturbance is None
+                  else np.asarray(voltage_disturbance, dtype=float).tolist())
+            for x, v, c, d, k, g, e, p, s in zip(u, velocity.tolist(), current.tolist(), d3,
+                                                 self._back_emf, self._gain, self._decay,
+                                                 self._peak, self._supply):
+                emf, held = k * v + d, c * e
                 # The foldback can only lower the magnitude the supply allows.
                 lower = min(max(g * (-p - held) + emf, -s), s)
                 upper = min(max(g * (p - held) + emf, -s), s)

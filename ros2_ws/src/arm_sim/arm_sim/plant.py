@@ -139,7 +139,10 @@ class DriveLimited:
             u = self.drive.limit(u)
         if self.power is not None:
             state = self.state
-            u = self.power.apply(u, state[1], state[2])
+            disturbances = self.disturbances
+            d3 = (disturbances.evaluate('d3', ns_to_s(self.time_ns)) if disturbances.has('d3')
+                  else None)
+            u = self.power.apply(u, state[1], state[2], d3)
         return u
 
     def _drive_check(self):

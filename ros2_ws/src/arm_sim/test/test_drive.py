@@ -87,3 +87,21 @@ def test_plant_reports_what_the_drive_applied_and_the_current_stays_at_the_peak(
     for _ in range(20):
         assert ideal.step([40.0]).tolist() == [40.0]
     assert ideal.state[2, 0] > 100.0
+
+
+def test_foldback_holds_the_peak_under_a_voltage_disturbance():
+    # d3 = 4 V (paper_sim's amplitude) held: the drive's current loop still reaches the peak
+    # 2.5 A for a large command, and the band includes d3 by hand: upper = R*(Ipk - i0*e)/(1 - e)
+    # + Kb*dq + d3.
+    plant = paper_plant(**{'drive.supply_voltage': [48.0], 'drive.peak_current': [2.5],
+                           'disturbances': ['joint_1 d3 constant value=4.0']})
+    e = math.exp(-R * TS / L)
+    for _ in range(300):
+        _, dq, i = plant.state
+        expected = R * (2.5 - i[0] * e) / (1.0 - e) + KB * dq[0] + 4.0
+        applied = plant.step([45.0])
+        assert applied[0] == pytest.approx(min(expected, 45.0), rel=1e-12)
+    assert plant.state[2, 0] == pytest.approx(2.5, rel=1e-3)
+    power = stage(peak_current=2.5)
+    lower, upper = power.foldback_band([0.0], [0.0], [4.0])
+    assert upper[0] - 4.0 == pytest.approx(R * 2.5 / (1.0 - e), rel=1e-14)
