@@ -4,7 +4,7 @@
 #   scripts/run_experiment.sh SCENARIO [--controller C] [--mode lockstep|realtime]
 #                             [--layout processes|container] [--out DIR] [--no-record]
 #                             [--hosts plant=NS,control=NS[,recorder=NS]]
-#                             [--realism ideal|realistic] [--seed N]
+#                             [--realism ideal|realistic] [--seed N] [--live]
 #
 # Every node is started with `ros2 run ... --ros-args --params-file DIR/params.yaml`: one
 # process per node (layout processes, the default), or the four control-loop nodes and the
@@ -32,6 +32,7 @@ mode=''
 out=''
 layout=processes
 record=1
+live=0
 hosts=''
 realism=''
 seed=''
@@ -42,6 +43,7 @@ while [ $# -gt 0 ]; do
     --out) out=${2:?--out needs a value}; shift 2 ;;
     --layout) layout=${2:?--layout needs a value}; shift 2 ;;
     --no-record) record=0; shift ;;
+    --live) live=1; shift ;;
     --hosts) hosts=${2:?--hosts needs a value}; shift 2 ;;
     --realism) realism=${2:?--realism needs a value}; shift 2 ;;
     --seed) seed=${2:?--seed needs a value}; shift 2 ;;
@@ -197,8 +199,9 @@ interrupted_in() {  # expected-code actual-code
   fi
 }
 
-# arm_sim waits for the observer and the controller (and the recorder) before sample 0.
-subscribers=$((2 + record))
+# arm_sim waits for the observer and the controller (and the recorder, and the live view)
+# before sample 0.
+subscribers=$((2 + record + live))
 prepare_args=(--scenario "$scenario" --out "$out" --wait-for-subscribers "$subscribers")
 [ -n "$controller" ] && prepare_args+=(--controller "$controller")
 [ -n "$mode" ] && prepare_args+=(--mode "$mode")
@@ -219,6 +222,13 @@ echo "run_experiment: $(value scenario) with $(value controller), $(value mode),
   "realism $(value realism) (seed $(value seed))"
 echo "run_experiment: results in $out"
 
+if [ "$live" = 1 ]; then
+  # --live: the Foxglove bridge (README, Watch it live) on this host, without the scenario's
+  # parameters; port RUN_EXPERIMENT_LIVE_PORT (default 8765).
+  (trap - INT QUIT; exec "${supervise[@]}" ros2 run absmc_bringup foxglove_bridge --ros-args \
+    -p "port:=${RUN_EXPERIMENT_LIVE_PORT:-8765}") > "$out/logs/foxglove_bridge.log" 2>&1 &
+  pids[foxglove_bridge]=$!
+fi
 if [ "$layout" = container ]; then
   # arm_sim is the container's last node: the container exits when the run is complete,
   # and closes the bag of the recorder in it.
@@ -293,6 +303,9 @@ if [ "$record" = 1 ]; then
   pids[recorder]=$recorder_pid
   sleep 1
   stop_all
+fi
+if [ "$live" = 1 ] && [ "${record_in_container:-0}" = 1 ]; then
+  stop_all  # the live view: the container, the last other node, has exited
 fi
 if [ "$record" = 1 ] || [ "${record_in_container:-0}" = 1 ]; then
   code=0

@@ -36,6 +36,7 @@ setup(
             'sweep = absmc_bringup.entry_points:sweep',
             'graph_container = absmc_bringup.graph_container:main',
             'player = absmc_bringup.player_node:main',
+            'foxglove_bridge = absmc_bringup.foxglove_bridge:main',
         ],
     },
 )

@@ -1,0 +1,262 @@
+"""Live view: the graph's topics on the Foxglove WebSocket protocol (foxglove-sdk).
+
+The protocol's v1 message set, under the subprotocol name foxglove-sdk 0.30 accepts:
+``foxglove.sdk.v1`` (a client that offers only the older name, ``foxglove.websocket.v1``,
+is refused with HTTP 400; the Foxglove app offers both).
+
+Usage::
+
+    ros2 run absmc_bringup foxglove_bridge [--ros-args -p host:=127.0.0.1 -p port:=8765 \\
+        -p max_rate:=100.0 -p topic_rates:="[/clock=10.0]"]
+
+then open ws://127.0.0.1:8765 in the Foxglove app (layout: docs/foxglove_layout.json), or
+`scripts/run_experiment.sh SCENARIO --live`, which starts it with the graph.
+
+Every topic with a publisher is advertised as a channel (found by a poll every
+``discovery_period``), with its ros2msg schema and message encoding cdr; the bytes are
+forwarded as received, never deserialised. Decimation without a Python call per message: each
+topic is read through a best-effort subscription of depth 1 on a node that no executor spins,
+and a steady timer takes the newest message of each topic that is due (at most ``max_rate``
+Hz, or the topic's entry in ``topic_rates``) and has a subscribed client. So the 1 kHz loop
+pays one more best-effort delivery per message, and this process a few hundred takes per
+second, whatever the loop's rate. The log time of a forwarded message is the wall time it was
+taken (plots over the header stamp: docs/foxglove_layout.json).
+
+Parameters (protocol capability ``parameters``): the graph nodes' parameters, read through
+their parameter services every ``parameter_period`` and served as ``/node.name``; they are
+read-only here (a set request is answered with the current values).
+"""
+
+import importlib
+import time
+
+import foxglove
+from foxglove.websocket import Capability
+from rcl_interfaces.srv import GetParameters, ListParameters
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from absmc_bringup.errors import BringupError
+from absmc_bringup.live_view import MESSAGE_ENCODING, ros2msg_schema, SCHEMA_ENCODING
+from absmc_bringup.live_view import Throttle, topic_rates
+from absmc_common.parameters import Param
+from absmc_common.ros_node import run_node
+from absmc_common.ros_parameters import declare_parameters
+
+NODE_NAME = 'foxglove_bridge'
+
+PARAMETERS = [
+    Param('host', '127.0.0.1', 'address the WebSocket server listens on (0.0.0.0: every '
+          'interface; the protocol has no authentication)'),
+    Param('port', 8765, 'TCP port of the WebSocket server (0: any free port, logged)',
+          low=0, high=65535),
+    Param('max_rate', 100.0, 'highest rate at which a topic is forwarded to the clients '
+          '(wall clock)', 'Hz', low=0.1, high=100000.0),
+    Param('topic_rates', [], 'per-topic rates instead of max_rate, as /TOPIC=HZ entries',
+          kind='string_array'),
+    Param('discovery_period', 0.5, 'period of the poll for new topics (steady clock)', 's',
+          low=0.01, high=60.0),
+    Param('parameter_period', 5.0, "period at which the nodes' parameters are read for the "
+          'clients (0: never)', 's', low=0.0, high=3600.0),
+]
+
+# Best effort and volatile: matches any publisher, and never makes one wait or resend.
+READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                        reliability=ReliabilityPolicy.BEST_EFFORT,
+                        durability=DurabilityPolicy.VOLATILE)
+
+
+def _message_class(msgtype):
+    package, _, name = msgtype.rpartition('/')
+    try:
+        return getattr(importlib.import_module(package.replace('/', '.')), name)
+    except (ImportError, AttributeError, ValueError):
+        raise BringupError(f'message type {msgtype} is not importable in Python') from None
+
+
+class _Forwarded:
+    __slots__ = ('channel', 'subscription', 'throttle')
+
+    def __init__(self, channel, subscription, throttle):
+        self.channel = channel
+        self.subscription = subscription
+        self.throttle = throttle
+
+
+class _Listener(foxglove.websocket.ServerListener):
+    """The server's callbacks (its own thread): parameters from the bridge's cache."""
+
+    def __init__(self, bridge):
+        self.bridge = bridge
+
+    def on_get_parameters(self, client, param_names, request_id=None):
+        cache = dict(self.bridge.parameters)
+        names = param_names or sorted(cache)
+        return [foxglove.Parameter(name, value=cache[name]) for name in names
+                if name in cache]
+
+    def on_set_parameters(self, client, parameters, request_id=None):
+        return self.on_get_parameters(client, [p.name for p in parameters], request_id)
+
+
+class FoxgloveBridgeNode(Node):
+    """Serve the graph's topics to Foxglove clients; see the module docstring.
+
+    Attributes
+    ----------
+    forwarded : dict
+        Topic -> what forwards it (channel, subscription, throttle).
+    parameters : dict
+        '/node.parameter' -> value, as last read.
+    port : int
+        The port the server listens on.
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        values = declare_parameters(self, PARAMETERS)
+        self.rates = topic_rates(values['topic_rates'], values['max_rate'])
+        self.default_rate = values['max_rate']
+        self.forwarded = {}
+        self.parameters = {}
+        self._skipped = set()
+        self._parameter_clients = {}
+        self._parameter_period = values['parameter_period']
+        # Never spun: its subscriptions are only taken from, by the poll timer.
+        self._readers = rclpy.create_node(f'_{NODE_NAME}_readers', context=self.context,
+                                          start_parameter_services=False)
+        self._sdk_context = foxglove.Context()
+        capabilities = [Capability.Parameters] if values['parameter_period'] > 0 else []
+        try:
+            self.server = foxglove.start_server(
+                name='absmc', host=values['host'], port=values['port'],
+                capabilities=capabilities, server_listener=_Listener(self),
+                supported_encodings=[MESSAGE_ENCODING], context=self._sdk_context)
+        except Exception as error:  # the SDK raises its own types (address in use, ...)
+            self._readers.destroy_node()
+            raise BringupError(f'cannot serve on {values["host"]}:{values["port"]}: '
+                               f'{error}') from None
+        self.port = self.server.port
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(values['discovery_period'], self._discover, clock=steady)
+        fastest = max([self.default_rate] + list(self.rates.values()))
+        self.create_timer(1.0 / fastest, self._poll, clock=steady)
+        if values['parameter_period'] > 0:
+            self.create_timer(values['parameter_period'], self._read_parameters, clock=steady)
+        self.get_logger().info(
+            f'serving ws://{values["host"]}:{self.port} (subprotocol foxglove.sdk.v1), topics at '
+            f'most {self.default_rate} Hz' + ''.join(f', {t} {r} Hz'
+                                                     for t, r in self.rates.items()))
+        self._discover()
+
+    # --- topics --------------------------------------------------------------------------
+    def _discover(self):
+        if self._parameter_period > 0:
+            self._read_parameters(new_only=True)  # a new node's, without waiting a period
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.forwarded or topic in self._skipped or len(types) != 1:
+                continue
+            if not self.count_publishers(topic) or not self._foreign_publisher(topic):
+                continue
+            try:
+                name, schema = ros2msg_schema(types[0])
+                message_class = _message_class(types[0])
+            except BringupError as error:
+                self._skipped.add(topic)
+                self.get_logger().warning(f'not forwarding {topic}: {error}')
+                continue
+            channel = foxglove.Channel(
+                topic, schema=foxglove.Schema(name=name, encoding=SCHEMA_ENCODING,
+                                              data=schema),
+                message_encoding=MESSAGE_ENCODING, context=self._sdk_context)
+            subscription = self._readers.create_subscription(
+                message_class, topic, lambda _: None, READER_QOS, raw=True)
+            self.forwarded[topic] = _Forwarded(
+                channel, subscription, Throttle(self.rates.get(topic, self.default_rate)))
+            self.get_logger().info(f'advertising {topic} ({types[0]})')
+
+    def _foreign_publisher(self, topic):
+        # This node's own /rosout and /parameter_events are the graph's too; what it
+        # publishes itself is not worth a channel, the others' are.
+        return any(info.node_name != NODE_NAME
+                   for info in self.get_publishers_info_by_topic(topic))
+
+    def _poll(self):
+        now = time.monotonic_ns()
+        for forwarded in self.forwarded.values():
+            if not forwarded.throttle.due(now) or not forwarded.channel.has_sinks():
+                continue
+            subscription = forwarded.subscription
+            with subscription.handle:
+                taken = subscription.handle.take_message(subscription.msg_type, True)
+            if taken is not None:
+                forwarded.channel.log(taken[0], log_time=time.time_ns())
+
+    # --- parameters ----------------------------------------------------------------------
+    def _read_parameters(self, new_only=False):
+        own = {f'/{NODE_NAME}'}
+        for name, namespace in self.get_node_names_and_namespaces():
+            full = namespace.rstrip('/') + '/' + name
+            if name.startswith('_') or full in own:
+                continue
+            if new_only and full in self._parameter_clients:
+                continue
+            if full not in self._parameter_clients:
+                self._parameter_clients[full] = (
+                    self.create_client(ListParameters, f'{full}/list_parameters'),
+                    self.create_client(GetParameters, f'{full}/get_parameters'))
+            lister, getter = self._parameter_clients[full]
+            if not lister.service_is_ready() or not getter.service_is_ready():
+                if new_only:  # not ready yet: tried again at the next discovery
+                    self.destroy_client(lister)
+                    self.destroy_client(getter)
+                    del self._parameter_clients[full]
+                continue
+            lister.call_async(ListParameters.Request()).add_done_callback(
+                lambda future, node=full, getter=getter: self._got_names(node, getter, future))
+
+    def _got_names(self, node, getter, future):
+        names = list(future.result().result.names) if future.result() else []
+        if names:
+            getter.call_async(GetParameters.Request(names=names)).add_done_callback(
+                lambda f: self._got_values(node, names, f))
+
+    def _got_values(self, node, names, future):
+        if future.result() is None:
+            return
+        for name, value in zip(names, future.result().values):
+            plain = _parameter_value(value)
+            if plain is not None and plain != []:  # an empty list has no type to send
+                self.parameters[f'{node}.{name}'] = plain
+
+    def destroy_node(self):
+        """Stop the server, then destroy the readers and the node."""
+        self.server.stop()
+        self._readers.destroy_node()
+        return super().destroy_node()
+
+
+_VALUE_FIELDS = {1: 'bool_value', 2: 'integer_value', 3: 'double_value', 4: 'string_value',
+                 6: 'bool_array_value', 7: 'integer_array_value', 8: 'double_array_value',
+                 9: 'string_array_value'}
+
+
+def _parameter_value(value):
+    """A native Python value of an rcl_interfaces/ParameterValue (None: not served)."""
+    field = _VALUE_FIELDS.get(value.type)
+    if field is None:
+        return None
+    result = getattr(value, field)
+    if hasattr(result, 'tolist'):
+        result = result.tolist()
+    return list(result) if isinstance(result, (list, tuple)) else result
+
+
+def main(args=None):
+    return run_node(FoxgloveBridgeNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,160 @@
+"""The Foxglove bridge with a lockstep graph: a WebSocket client in the test speaks the protocol.
+
+scripts/run_experiment.sh --live starts the bridge with a short paper_sim; the client
+subscribes to /joint_states, decodes the CDR messages it receives (stamps advance, at most
+the bridge's rate) and reads a parameter; the recorded run still equals the offline runner.
+"""
+
+import asyncio
+import json
+from pathlib import Path
+import socket
+import struct
+import subprocess
+import time
+
+import numpy as np
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
+import websockets
+import yaml
+
+from absmc_analysis.bag_reader import read_trace
+from absmc_bringup import offline
+from absmc_bringup.live_view import Throttle, topic_rates
+from absmc_bringup.scenario import Scenario
+from graph_helpers import subprocess_environment
+
+ROOT = Path(__file__).resolve().parents[1]
+RUN = ROOT / 'scripts' / 'run_experiment.sh'
+# The protocol's v1 message set under both its names, as the Foxglove app offers them:
+# foxglove-sdk 0.30 accepts only foxglove.sdk.v1 (foxglove.websocket.v1 alone: HTTP 400).
+SUBPROTOCOLS = ['foxglove.websocket.v1', 'foxglove.sdk.v1']
+MESSAGE_DATA = 0x01  # binary opcode: subscription id u32, log time u64, payload
+GET_PARAMETERS = {'op': 'getParameters', 'id': 'p', 'parameterNames': ['/arm_sim.sample_period']}
+EXPECTED = {'/clock', '/joint_states', '/motor_voltage_controller/commands',
+            '/disturbances/estimate', '/reference'}
+
+
+def _free_port():
+    with socket.socket() as probe:
+        probe.bind(('127.0.0.1', 0))
+        return probe.getsockname()[1]
+
+
+async def _watch(port, deadline, count=20):
+    """Connect (retrying until the server is up), subscribe to /joint_states, collect."""
+    while True:
+        try:
+            connection = await websockets.connect(f'ws://127.0.0.1:{port}',
+                                                  subprotocols=SUBPROTOCOLS)
+            break
+        except OSError:
+            assert time.monotonic() < deadline, 'the bridge never listened'
+            await asyncio.sleep(0.1)
+    async with connection:
+        channels, info = {}, None
+        while not EXPECTED <= set(channels):
+            message = json.loads(await asyncio.wait_for(connection.recv(), 60))
+            if message['op'] == 'serverInfo':
+                info = message
+            elif message['op'] == 'advertise':
+                channels.update({c['topic']: c for c in message['channels']})
+        # A subscription sent within moments of a channel's advertisement can reach the
+        # SDK's server before the channel does ('unknown channel', seen under load): the
+        # client subscribes once the graph's channels are there, as an app connecting to a
+        # running graph does.
+        await asyncio.sleep(0.5)
+        await connection.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+            {'id': 7, 'channelId': channels['/joint_states']['id']}]}))
+        await connection.send(json.dumps(GET_PARAMETERS))
+        received, parameters = [], None
+        while len(received) < count or parameters is None:
+            message = await asyncio.wait_for(connection.recv(), 60)
+            if isinstance(message, bytes):
+                received.append(message)
+                continue
+            message = json.loads(message)
+            if message['op'] == 'parameterValues':
+                # empty until the bridge has read the node's parameters: ask again
+                parameters = message['parameters'] or None
+                if parameters is None:
+                    await asyncio.sleep(0.2)
+                    await connection.send(json.dumps(GET_PARAMETERS))
+            elif message['op'] == 'advertise':
+                channels.update({c['topic']: c for c in message['channels']})
+        return connection.subprotocol, info, channels, received, parameters
+
+
+def test_a_foxglove_client_sees_the_lockstep_run_which_is_unchanged(tmp_path):
+    document = yaml.safe_load((ROOT / 'ros2_ws' / 'src' / 'absmc_bringup' / 'scenarios'
+                               / 'paper_sim.yaml').read_text())
+    document['arm_sim']['ros__parameters']['duration'] = 8.0
+    document['experiment']['ros__parameters']['evaluation_start'] = 4.0
+    scenario = tmp_path / 'paper_sim_short.yaml'
+    scenario.write_text(yaml.safe_dump(document))
+    port = _free_port()
+    out = tmp_path / 'live'
+    environment = {**subprocess_environment(), 'RUN_EXPERIMENT_LIVE_PORT': str(port)}
+    process = subprocess.Popen(['bash', str(RUN), str(scenario), '--live', '--out', str(out)],
+                               env=environment, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    try:
+        subprotocol, info, channels, received, parameters = asyncio.run(
+            _watch(port, time.monotonic() + 120))
+        stdout, stderr = process.communicate(timeout=300)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+    assert process.returncode == 0, stdout + stderr
+    assert subprotocol == 'foxglove.sdk.v1'
+    assert 'parameters' in info['capabilities'] and info['supportedEncodings'] == ['cdr']
+    joint_states = channels['/joint_states']
+    assert joint_states['encoding'] == 'cdr' and joint_states['schemaEncoding'] == 'ros2msg'
+    assert joint_states['schemaName'] == 'sensor_msgs/msg/JointState'
+    assert joint_states['schema'].startswith('std_msgs/Header header\nstring[] name\n')
+    assert '\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n' in \
+        joint_states['schema']
+    assert channels['/clock']['schemaName'] == 'rosgraph_msgs/msg/Clock'
+    assert parameters == [{'name': '/arm_sim.sample_period', 'type': 'float64',
+                           'value': 0.001}]
+
+    stamps, log_times = [], []
+    for data in received:
+        opcode, subscription, log_time = struct.unpack_from('<BIQ', data)
+        assert (opcode, subscription) == (MESSAGE_DATA, 7)
+        message = deserialize_message(data[13:], JointState)
+        assert list(message.name) == ['joint_1'] and len(message.position) == 1
+        stamps.append(message.header.stamp.sec * 10**9 + message.header.stamp.nanosec)
+        log_times.append(log_time)
+    assert np.all(np.diff(stamps) > 0), stamps
+    # decimated: at most max_rate (100 Hz) on the wall clock, a few ms of jitter allowed
+    span_s = (log_times[-1] - log_times[0]) * 1e-9
+    assert (len(log_times) - 1) / span_s <= 110.0, (len(log_times), span_s)
+
+    # the run itself: as without the bridge, sample for sample and every command fresh
+    trace = read_trace(out / 'bag')
+    reference = offline.run(Scenario.load(str(scenario)))
+    assert trace.time.size == 8000
+    np.testing.assert_allclose(trace.position, reference.position, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(trace.command, reference.command, rtol=0, atol=1e-9)
+    freshness = json.loads((out / 'metrics.json').read_text())['command_freshness']
+    assert freshness['fresh'] == freshness['samples'] == 7999, freshness
+    assert 'advertising /joint_states' in (out / 'logs' / 'foxglove_bridge.log').read_text()
+
+
+def test_topic_rates_and_throttle():
+    assert topic_rates(['/clock=10', '/a/b=2.5'], 100.0) == {'/clock': 10.0, '/a/b': 2.5}
+    for bad in (['clock=10'], ['/clock=0'], ['/clock=x'], ['/clock=nan'], ['/clock']):
+        try:
+            topic_rates(bad, 100.0)
+        except Exception as error:
+            assert 'topic_rates' in str(error) and repr(bad[0]) in str(error)
+        else:
+            raise AssertionError(f'{bad} accepted')
+    throttle = Throttle(100.0)
+    due = [t for t in range(0, 50_000_000, 1_000_000) if throttle.due(t)]
+    assert due == [0, 10_000_000, 20_000_000, 30_000_000, 40_000_000]
+    # a poll that came late is served once, not in a burst
+    assert throttle.due(90_000_000) and not throttle.due(91_000_000)
