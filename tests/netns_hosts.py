@@ -131,6 +131,14 @@ class TwoHosts:
                 return False
         return True
 
+    def disable_multicast(self):
+        """No multicast on the link (as on many lab and campus networks): DDS's default
+        discovery then finds nobody on the other host; a discovery server is needed."""
+        for role in self.roles:
+            ns, interface = self.namespace[role], self.interface[role]
+            _ip('-n', ns, 'route', 'del', '224.0.0.0/4', 'dev', interface)
+            _ip('-n', ns, 'link', 'set', interface, 'multicast', 'off')
+
     def bytes_received(self, role):
         """Bytes host ``role``'s veth interface has received so far."""
         import json

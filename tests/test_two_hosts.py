@@ -126,6 +126,32 @@ def test_lockstep_across_two_hosts_equals_offline(tmp_path, hosts, recorder):
     assert freshness['fresh'] == freshness['samples'] == 1999, freshness
 
 
+def test_a_discovery_server_connects_the_hosts_without_multicast(tmp_path, hosts):
+    hosts.disable_multicast()
+    address = hosts.address['plant']
+    server = hosts.popen('plant', ['fastdds', 'discovery', '--server-id', '0',
+                                   '--udp-address', address, '--udp-port', '11811'],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                         env=ENVIRONMENT)
+    try:
+        scenario = _scenario(tmp_path, 1.0)
+        out = tmp_path / 'discovery_server'
+        # Super clients: arm_sim counts the graph's subscribers before sample 0, which a
+        # plain client of the server does not all see.
+        environment = {**ENVIRONMENT, 'ROS_DISCOVERY_SERVER': f'{address}:11811',
+                       'ROS_SUPER_CLIENT': 'TRUE'}
+        result = subprocess.run(_arguments(hosts, scenario, out, 'control'),
+                                capture_output=True, text=True, timeout=600,
+                                env=environment)
+        assert result.returncode == 0, result.stdout + result.stderr + _logs(out)
+    finally:
+        server.terminate()
+    trace = read_trace(out / 'bag')
+    reference = offline.run(Scenario.load(str(scenario)))
+    assert trace.time.size == 1000
+    np.testing.assert_allclose(trace.position, reference.position, rtol=0, atol=1e-9)
+
+
 def _realtime_run(tmp_path, hosts, name, disturb, recorder='plant'):
     """Start a 3 s realtime run across the hosts, call ``disturb()`` once the plant is at
     sample 1000 (seen from the plant's host), and return (exit code, stderr, out)."""
