@@ -19,6 +19,7 @@ exact for a ramp once the transient has decayed (the low-pass passes a ramp with
 lag), and about ``j*omega`` below fc. A corner of 0 switches a joint's filter off: the
 low-pass passes x unchanged (bit for bit) and the derivative is the plain backward
 difference. Every array is of one shape, (n,) in the cores, fixed at construction.
+Where the cores use them: docs/control_law.md section 8.
 """
 
 import math
@@ -160,11 +161,13 @@ class FilteredDerivative:
         self.low_pass = LowPass(corner_hz, sample_period, shape, order)
         self.sample_period = self.low_pass.sample_period
         self.shape = self.low_pass.shape
+        self._smoothed = None
         self.value = None
 
     def reset(self, initial=None):
         """Start at rest at ``initial`` (derivative 0), or at the next input."""
         self.low_pass.reset(initial)
+        self._smoothed = self.low_pass.value
         self.value = None if initial is None else np.zeros(self.shape)
 
     def update(self, x):
@@ -173,11 +176,11 @@ class FilteredDerivative:
         The first sample after construction or ``reset()`` without a value gives 0.
         """
         if not self.low_pass.initialized:
-            self.low_pass.update(x)
+            self._smoothed = self.low_pass.update(x)
             self.value = np.zeros(self.shape)
         else:
-            previous = self.low_pass._sections[-1]
-            self.value = (self.low_pass.update(x) - previous) / self.sample_period
+            previous, self._smoothed = self._smoothed, self.low_pass.update(x)
+            self.value = (self._smoothed - previous) / self.sample_period
         return self.value.copy()
 
     def frequency_response(self, frequency_hz):
