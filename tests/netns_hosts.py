@@ -80,7 +80,7 @@ class TwoHosts:
             ns, interface = self.namespace[role], self.interface[role]
             _ip('-n', ns, 'addr', 'add', f'{self.address[role]}/24', 'dev', interface)
             _ip('-n', ns, 'link', 'set', interface, 'up')
-            # DDS discovery is multicast (239.255.0.1): without a route it has no way out.
+            # A route for DDS discovery's multicast (239.255.0.1), as a LAN's default gives.
             _ip('-n', ns, 'route', 'add', '224.0.0.0/4', 'dev', interface)
 
     def command(self, role, argv):
@@ -130,14 +130,6 @@ class TwoHosts:
             if 'LOWER_UP' not in state:
                 return False
         return True
-
-    def disable_multicast(self):
-        """No multicast on the link (as on many lab and campus networks): DDS's default
-        discovery then finds nobody on the other host; a discovery server is needed."""
-        for role in self.roles:
-            ns, interface = self.namespace[role], self.interface[role]
-            _ip('-n', ns, 'route', 'del', '224.0.0.0/4', 'dev', interface)
-            _ip('-n', ns, 'link', 'set', interface, 'multicast', 'off')
 
     def bytes_received(self, role):
         """Bytes host ``role``'s veth interface has received so far."""

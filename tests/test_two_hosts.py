@@ -126,8 +126,11 @@ def test_lockstep_across_two_hosts_equals_offline(tmp_path, hosts, recorder):
     assert freshness['fresh'] == freshness['samples'] == 1999, freshness
 
 
-def test_a_discovery_server_connects_the_hosts_without_multicast(tmp_path, hosts):
-    hosts.disable_multicast()
+def test_a_discovery_server_connects_the_hosts(tmp_path, hosts):
+    # The README's recipe for networks without multicast. This kernel has neither netfilter
+    # nor tc actions to block multicast on the link (and turning the interfaces' multicast
+    # flag off does not stop it: a run without the server still connected), so this shows
+    # that discovery through the server works, not that multicast was absent.
     address = hosts.address['plant']
     server = hosts.popen('plant', ['fastdds', 'discovery', '--server-id', '0',
                                    '--udp-address', address, '--udp-port', '11811'],
