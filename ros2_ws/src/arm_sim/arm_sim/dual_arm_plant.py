@@ -1043,7 +1043,8 @@ class DualArmPlant(DriveLimited, Closing):
         -------
         tuple
             (q'', the box weld (Weld) or None, the stuck joints' reactions (N·m, in joint
-            order of ``stuck``)).
+            order of ``stuck``); with the box, the smallest reactions when the rows are
+            dependent).
         """
         if not stuck.any():
             acceleration, weld = self._constrain(matrix, acceleration, q, w)
@@ -1057,7 +1058,14 @@ class DualArmPlant(DriveLimited, Closing):
             target = np.concatenate((weld_target, target))
             weld_rows = jacobian.shape[0]
         mobility = np.linalg.solve(matrix, rows.T)
-        reaction = np.linalg.solve(rows @ mobility, target - rows @ acceleration)
+        if weld_rows:
+            # With the box, stuck joints and the weld can lock more than the chain's
+            # 8 degrees of freedom: the rows are then dependent and the reactions not unique
+            # (statically indeterminate); the least-squares solution takes the smallest.
+            reaction = np.linalg.lstsq(rows @ mobility, target - rows @ acceleration,
+                                       rcond=None)[0]
+        else:
+            reaction = np.linalg.solve(rows @ mobility, target - rows @ acceleration)
         acceleration = acceleration + mobility @ reaction
         weld = None
         if weld_rows:

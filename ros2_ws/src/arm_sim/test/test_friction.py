@@ -213,3 +213,32 @@ def test_dual_arm_joints_stick_and_others_move_under_coupled_dynamics():
         assert np.all(plant.state[1, held] == 0.0)
     finally:
         plant.close()
+
+
+@pytest.mark.parametrize('breakaway', [200.0, 10.0])
+def test_dual_arm_with_the_box_sticks_within_the_weld(breakaway):
+    # The weld and the stuck joints together lock more than the chain's 8 degrees of
+    # freedom when every joint sticks: the plant must hold them all exactly (200 N*m, above
+    # every gravity load with the 2 kg box) and keep the weld when some move (10 N*m).
+    from arm_sim import robot_model
+    from arm_sim.config import build_plant, PARAMETERS
+    from absmc_common.parameters import validate
+    from arm_sim.dual_arm_plant import motor_parameter_values
+    values = validate(PARAMETERS, {
+        'plant_type': 'dual_arm', 'substeps': 2, 'box.mass': 2.0,
+        'initial_position': robot_model.posture('ready').tolist(), **motor_parameter_values(),
+        'friction.coulomb': [0.8 * breakaway], 'friction.breakaway': [breakaway]})
+    plant = build_plant(values, robot_model.JOINT_NAMES, PERIOD_NS)
+    try:
+        q0 = plant.state[0].copy()
+        for _ in range(200):
+            plant.step(np.zeros(14))
+        moved = np.flatnonzero(plant.state[0] != q0)
+        _, drift, angle = plant.box_closure()
+        assert drift < 1e-8 and angle < 1e-8
+        if breakaway > 100.0:
+            assert moved.size == 0 and np.all(plant.state[1] == 0.0)
+        else:
+            assert moved.size > 0
+    finally:
+        plant.close()
