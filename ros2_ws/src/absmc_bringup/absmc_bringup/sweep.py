@@ -29,6 +29,7 @@ results.csv and cells/<hash>/cell.json); 2 a bad spec or argument, before any ce
 import argparse
 import json
 import os
+import signal
 import sys
 import time
 
@@ -142,6 +143,10 @@ def execute(cells, store, workers=None, scheduler=None, stream=None):
                   f'{PROG}: no dashboard (the scheduler serves one when bokeh is installed)',
                   file=stream)
             results = sweep_run.run_dask(todo, store, progress, client)
+        except KeyboardInterrupt:
+            # a second Ctrl-C must not cut the cluster's shutdown short
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            raise
         finally:
             client.close()
             if cluster is not None:
