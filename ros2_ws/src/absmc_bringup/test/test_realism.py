@@ -9,6 +9,7 @@ import yaml
 from absmc_bringup import offline, prepare, realism
 from absmc_bringup.errors import BringupError
 from absmc_bringup.scenario import find_scenario, Scenario
+from absmc_common.parameters import read_parameter_file
 import arm_sim.config
 
 ARM = 'arm_sim'
@@ -201,3 +202,33 @@ def test_realism_parameters_cover_the_contract():
                  'sensor.velocity_filter_hz', 'sensor.current_noise',
                  'sensor.current_full_scale', 'sensor.current_adc_bits', 'sensor.delay'):
         assert name in names
+
+
+# --- the command lines ------------------------------------------------------------------
+def test_prepare_writes_the_realistic_parameters_and_the_recorder_truth(tmp_path, capsys):
+    path = write_scenario(tmp_path, None, duration=0.05)
+    assert prepare.main(['--scenario', str(path), '--realism', 'realistic', '--seed', '2',
+                         '--out', str(tmp_path / 'run')]) == 0
+    out = capsys.readouterr().out
+    assert 'realism=realistic\n' in out and 'seed=2\n' in out
+    params = read_parameter_file(tmp_path / 'run' / 'params.yaml')
+    arm = params[ARM]
+    assert arm['seed'] == 2 and arm['sensor.velocity_source'] == 'difference'
+    assert arm['motor.R'] == Scenario.load(str(path), 'realistic', 2).nodes[ARM]['motor.R']
+    assert arm['motor.R'] != [NOMINAL_R]
+    assert params['ndo_observer']['model.R'] == [NOMINAL_R]
+    assert params['recorder']['topics'][-2:] == [
+        '/arm_sim/ground_truth/joint_states', '/arm_sim/ground_truth/motor_states']
+
+
+def test_offline_takes_the_scenario_and_the_profile_on_its_command_line(tmp_path, capsys):
+    path = write_scenario(tmp_path, None, duration=0.05)
+    assert offline.main([str(path), '--realism', 'realistic', '--seed', '2', '--out',
+                         str(tmp_path / 'run')]) == 0
+    document = yaml.safe_load((tmp_path / 'run' / 'metrics.json').read_text())
+    assert document['realism']['profile'] == 'realistic' and document['realism']['seed'] == 2
+    assert document['realism']['model_error']['motor.R'] == Scenario.load(
+        str(path), 'realistic', 2).realism.model_error['motor.R']
+    with pytest.raises(SystemExit):
+        offline.main([str(path), '--scenario', str(path), '--out', str(tmp_path / 'x')])
+    assert 'expected one scenario' in capsys.readouterr().err
