@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""Networked control, measured offline: tracking against a command delay of d samples.
+
+The drive applies the command of d samples ago (arm_sim's ``drive.command_delay``, an
+integer number of samples, deterministic: the offline runner and a lockstep graph give the
+same numbers), as a network between controller and plant would. For each controller and
+delay the script runs the scenario offline and prints, per joint, the RMS and max tracking
+error over the scenario's evaluation window and the voltage's total variation per second.
+A run whose controller produces a non-finite command is reported as diverged. Jitter (a
+random delay per sample) is not modelled.
+
+Usage (after ``source scripts/env.sh``)::
+
+    python scripts/delay_study.py                          # paper_sim, absmc and pid_rc
+    python scripts/delay_study.py --delays 0,1,2 --controllers absmc --json out.json
+"""
+
+import argparse
+import json
+import math
+import sys
+import time
+
+from absmc_bringup import offline
+from absmc_bringup.scenario import Scenario
+from absmc_common.errors import AbsmcError
+
+CONTROLLER_LABELS = {'absmc': 'ABSMC + NDO', 'pid_rc': 'PID + RC'}
+
+
+def _integers(text):
+    try:
+        values = [int(item) for item in text.split(',')]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r}: expected comma-separated integers')
+    if any(value < 0 for value in values):
+        raise argparse.ArgumentTypeError(f'{text!r}: delays are >= 0 samples')
+    return values
+
+
+def study(scenario_name, controllers, delays):
+    """Rows {controller, delay, joint, rms_error, max_error, tv_u_per_s, diverged}."""
+    base = Scenario.load(scenario_name)
+    rows = []
+    for controller in controllers:
+        for delay in delays:
+            scenario = base.with_overrides({'arm_sim': {'drive.command_delay': delay}})
+            try:
+                trace = offline.run(scenario, controller)
+            except AbsmcError as error:
+                rows.append({'controller': controller, 'delay': delay, 'joint': None,
+                             'diverged': str(error)})
+                continue
+            document = offline.metrics_document(trace, scenario, 'offline')
+            for joint, metrics in document['per_joint'].items():
+                finite = all(math.isfinite(metrics[key])
+                             for key in ('rms_error', 'max_error', 'tv_u_per_s'))
+                rows.append({'controller': controller, 'delay': delay, 'joint': joint,
+                             'rms_error': metrics['rms_error'],
+                             'max_error': metrics['max_error'],
+                             'tv_u_per_s': metrics['tv_u_per_s'],
+                             'diverged': None if finite else 'non-finite metrics'})
+    return rows
+
+
+def format_table(rows, period):
+    lines = ['| controller | delay (samples) | delay (ms) | joint | RMS e (rad) | max abs e (rad)'
+             ' | TV(u)/s (V/s) |', '|---|---|---|---|---|---|---|']
+    for row in rows:
+        label = CONTROLLER_LABELS.get(row['controller'], row['controller'])
+        delay_ms = f'{row["delay"] * period * 1e3:g}'
+        if row['diverged']:
+            lines.append(f'| {label} | {row["delay"]} | {delay_ms} | {row["joint"] or "-"} | '
+                         f'diverged: {row["diverged"]} | | |')
+            continue
+        lines.append(f'| {label} | {row["delay"]} | {delay_ms} | {row["joint"]} | '
+                     f'{row["rms_error"]:.3e} | {row["max_error"]:.3e} | '
+                     f'{row["tv_u_per_s"]:.4g} |')
+    return '\n'.join(lines)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--scenario', default='paper_sim')
+    parser.add_argument('--controllers', default='absmc,pid_rc',
+                        help='comma-separated controller types')
+    parser.add_argument('--delays', type=_integers, default=[0, 1, 2, 5, 10],
+                        help='comma-separated command delays in samples')
+    parser.add_argument('--json', help='also write the rows to this file')
+    args = parser.parse_args(argv)
+    start = time.monotonic()
+    try:
+        period = Scenario.load(args.scenario).sample_period
+        rows = study(args.scenario, args.controllers.split(','), args.delays)
+    except AbsmcError as error:
+        print(f'delay_study: error: {error}', file=sys.stderr)
+        return 2
+    print(f'{args.scenario}, offline, command delay of d samples (Ts = {period * 1e3:g} ms),'
+          f' {time.strftime("%Y-%m-%d")}, {time.monotonic() - start:.0f} s:')
+    print(format_table(rows, period))
+    if args.json:
+        with open(args.json, 'w') as stream:
+            json.dump({'scenario': args.scenario, 'sample_period': period, 'rows': rows},
+                      stream, indent=1)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
