@@ -241,6 +241,9 @@ def test_interrupt_then_resume_runs_only_missing_cells(tmp_path):
     ('grid:\n  arm_sim.durration: [2.0]\n', "arm_sim: unknown parameter 'durration'"),
     ('grid:\n  absmc_controller.absmc.k3: [150.0, -1.0]\n', 'cell 1 ('),
     ('controllers: [absmc, pd]\n', "unknown controller 'pd'"),
+    # refused by the controller's builder, not by the parameter list
+    ('grid:\n  absmc_controller.absmc.k1: [[50.0], [1.0, 2.0]]\n',
+     'cell 1 (paper_sim, controller=absmc, seed=0, absmc_controller.absmc.k1=[1.0, 2.0]): '),
     ('seed_key: realism.seeds\n', "unknown key 'seeds'"),
 ])
 def test_bad_spec_fails_before_any_cell_runs(tmp_path, capsys, body, reason):

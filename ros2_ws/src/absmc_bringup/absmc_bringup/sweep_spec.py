@@ -17,8 +17,8 @@ Keys are ``<section>.<parameter>`` in the scenario's own names (``/**.mode``,
 ``arm_sim.duration``, ``absmc_controller.absmc.k3``). A number given for a per-joint
 array parameter stands for ``[number]``, one value for every joint. Each cell is the base
 scenario with its overrides, validated by :class:`~absmc_bringup.scenario.Scenario` (its
-own messages) and its cores built once (:meth:`Scenario.check_cores`) before any cell runs;
-cells that differ only in the seed share that build.
+own messages) and its cores built (:meth:`Scenario.check_cores`) before any cell runs;
+cells that differ only in the seed or the controller share the plant's build.
 
 A cell is identified by the SHA-256 of its fully resolved parameters (every node's
 validated values, the experiment section, the scenario's name) in canonical JSON: the same
@@ -35,7 +35,9 @@ import yaml
 from absmc_bringup.errors import BringupError
 from absmc_bringup.scenario import NODE_PARAMETERS, Scenario
 from absmc_common import graph
+from absmc_common.errors import AbsmcError
 from absmc_common.parameters import ParameterError, read_parameter_file, short_repr
+import absmc_controller.controllers
 from absmc_controller.controllers import CONTROLLER_TYPES
 
 SPEC_KEYS = ('scenario', 'controllers', 'seeds', 'seed_key', 'set', 'grid', 'cases')
@@ -304,21 +306,40 @@ def _check_unique(cells, where):
 
 
 def _check_cores(cells, seed_key, where):
-    """Build the cores of each distinct cell but for the seed, as the nodes would."""
+    """Build each distinct cell's cores as the nodes would; return the number of builds.
+
+    The plant, observer and trajectory are built once per distinct cell but for its seed and
+    its controller section (a dual-arm build takes many seconds); the controller once per
+    distinct controller section, with the package's own builder.
+    """
     section, name = seed_key.split('.', 1)
-    checked = set()
+    controller = graph.NODE_CONTROLLER
+    built, controllers = set(), set()
     for cell in cells:
-        parameters = {s: dict(v) for s, v in cell.parameters.items()}
-        parameters.get(section, {}).pop(name, None)
-        key = parameters_digest(cell.scenario.name, parameters)
-        if key in checked:
-            continue
-        checked.add(key)
+        sections = {s: dict(v) for s, v in cell.sections.items()}
+        sections.get(section, {}).pop(name, None)
+        own = sections.pop(controller, {})
+        scenario = cell.scenario
+        key = parameters_digest(scenario.name, sections)
+        controller_key = parameters_digest(scenario.name, [
+            own, scenario.nodes[controller], len(scenario.joint_names),
+            scenario.sample_period])
         try:
-            cell.scenario.check_cores()
+            if key not in built:
+                scenario.check_cores()
+                built.add(key)
+                controllers.add(controller_key)
+            elif controller_key not in controllers:
+                try:
+                    absmc_controller.controllers.build_controller(
+                        scenario.nodes[controller], len(scenario.joint_names),
+                        scenario.sample_period)
+                except AbsmcError as error:
+                    raise BringupError(f'{scenario.path}: {controller}: {error}') from None
+                controllers.add(controller_key)
         except BringupError as error:
             raise BringupError(f'{where}{cell.describe()}: {error}') from None
-    return len(checked)
+    return len(built) + len(controllers)
 
 
 def scenario_from_sections(path, sections):
