@@ -1,8 +1,8 @@
 """Live view: the graph's topics on the Foxglove WebSocket protocol (foxglove-sdk).
 
-The protocol's v1 message set, under the subprotocol name foxglove-sdk 0.30 accepts:
-``foxglove.sdk.v1`` (a client that offers only the older name, ``foxglove.websocket.v1``,
-is refused with HTTP 400; the Foxglove app offers both).
+The protocol's v1 message set, under the subprotocol name foxglove-sdk 0.30 accepts,
+``foxglove.sdk.v1`` (that of every foxglove-sdk server, which the Foxglove app connects to);
+a client that offers only the older name ``foxglove.websocket.v1`` is refused (HTTP 400).
 
 Usage::
 
@@ -20,7 +20,12 @@ and a steady timer takes the newest message of each topic that is due (at most `
 Hz, or the topic's entry in ``topic_rates``) and has a subscribed client. So the 1 kHz loop
 pays one more best-effort delivery per message, and this process a few hundred takes per
 second, whatever the loop's rate. The log time of a forwarded message is the wall time it was
-taken (plots over the header stamp: docs/foxglove_layout.json).
+taken; docs/foxglove_layout.json plots over it (receive time).
+
+Seen with foxglove-sdk 0.30.3 on a loaded machine: a subscription that a client sends within
+moments of a channel's advertisement can reach the server before the channel does ("attempted
+to subscribe to unknown channel" in the log, no data); subscribing again, or connecting once
+the graph runs, works.
 
 Parameters (protocol capability ``parameters``): the graph nodes' parameters, read through
 their parameter services every ``parameter_period`` and served as ``/node.name``; they are
