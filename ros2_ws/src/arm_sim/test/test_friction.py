@@ -242,3 +242,28 @@ def test_dual_arm_with_the_box_sticks_within_the_weld(breakaway):
             assert moved.size > 0
     finally:
         plant.close()
+
+
+def test_every_velocity_reversal_passes_through_one_stick():
+    # Open loop, u = 0.3*sin(pi*t) V, no gravity: the joint reverses at t = 1, 2, 3 s. Each
+    # reversal sticks once (no chattering through zero) and the position is exactly
+    # constant while stuck; it breaks away once the torque n*Kt*i passes the 0.8 N*m
+    # breakaway (about 77 ms later: i ~ u/R = 0.8 A at sin(pi*t) = 0.2, plus the L/R lag).
+    plant = analytic(law(), q0=0.0)
+    velocity, position, current = [], [], []
+    for k in range(4000):
+        plant.step([0.3 * math.sin(math.pi * k * 1e-3)])
+        velocity.append(plant.state[1, 0])
+        position.append(plant.state[0, 0])
+        current.append(plant.state[2, 0])
+    velocity, position, current = map(np.array, (velocity, position, current))
+    rest = velocity == 0.0
+    starts = np.flatnonzero(~rest[:-1] & rest[1:]) + 1
+    ends = [start + int(np.argmax(~rest[start:])) for start in starts]
+    assert starts.tolist() == [1002, 2002, 3002]
+    moving = velocity[~rest]
+    assert np.count_nonzero(np.diff(np.sign(moving))) == 3   # every reversal via a stick
+    for start, end in zip(starts, ends):
+        assert 70 <= end - start <= 85
+        assert np.all(position[start:end] == position[start])
+        assert abs(current[end - 2]) <= BREAKAWAY < abs(current[end])
