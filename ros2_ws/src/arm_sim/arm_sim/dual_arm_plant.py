@@ -95,6 +95,10 @@ get -sign(v)*level(|v|). After a physics step a stuck joint is reset to exactly 
 position and zero velocity (PyBullet's step leaves round-off), and a moving joint whose
 half-step velocity changed sign is stopped there (velocity 0), to be stuck or reversed by
 the next step's solve (the crossing resolved to one physics step).
+
+One module of over 1000 lines, not split: the plant's methods (armature, weld, stiction,
+inertia changes) all act on one PyBullet state and one solve per step; the frame helpers
+and the parsers above are small and used by it alone.
 """
 
 from collections import namedtuple

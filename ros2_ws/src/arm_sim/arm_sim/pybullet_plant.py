@@ -58,6 +58,9 @@ beyond breakaway it slides with -sign(net)*Fs. A moving joint gets -sign(v)*leve
 while the net torque is within breakaway, it stops there (position as integrated, velocity
 exactly 0) and is stuck from then on. So stiction is exact (no creep); the zero crossing is
 resolved to one physics step (the analytic plant locates it within the step).
+
+One module of a little over 500 lines: the URDF generator and the plant share the link
+geometry, and every method of the plant works on the same PyBullet leapfrog state.
 """
 
 import os
