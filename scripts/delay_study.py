@@ -52,6 +52,7 @@ def study(scenario_name, controllers, delays):
                              'diverged': str(error)})
                 continue
             document = offline.metrics_document(trace, scenario, 'offline')
+            validity = document.get('validity') or {'ok': True, 'reasons': []}
             for joint, metrics in document['per_joint'].items():
                 finite = all(math.isfinite(metrics[key])
                              for key in ('rms_error', 'max_error', 'tv_u_per_s'))
@@ -59,24 +60,50 @@ def study(scenario_name, controllers, delays):
                              'rms_error': metrics['rms_error'],
                              'max_error': metrics['max_error'],
                              'tv_u_per_s': metrics['tv_u_per_s'],
+                             'valid': validity['ok'], 'reasons': validity['reasons'],
                              'diverged': None if finite else 'non-finite metrics'})
     return rows
 
 
 def format_table(rows, period):
     lines = ['| controller | delay (samples) | delay (ms) | joint | RMS e (rad) | max abs e (rad)'
-             ' | TV(u)/s (V/s) |', '|---|---|---|---|---|---|---|']
+             ' | TV(u)/s (V/s) | valid |', '|---|---|---|---|---|---|---|---|']
     for row in rows:
         label = CONTROLLER_LABELS.get(row['controller'], row['controller'])
         delay_ms = f'{row["delay"] * period * 1e3:g}'
         if row['diverged']:
             lines.append(f'| {label} | {row["delay"]} | {delay_ms} | {row["joint"] or "-"} | '
-                         f'diverged: {row["diverged"]} | | |')
+                         f'diverged: {row["diverged"]} | | | |')
             continue
         lines.append(f'| {label} | {row["delay"]} | {delay_ms} | {row["joint"]} | '
                      f'{row["rms_error"]:.3e} | {row["max_error"]:.3e} | '
-                     f'{row["tv_u_per_s"]:.4g} |')
+                     f'{row["tv_u_per_s"]:.4g} | '
+                     f'{"yes" if row["valid"] else "no: " + "; ".join(row["reasons"])} |')
     return '\n'.join(lines)
+
+
+def plot(rows, period, path):
+    """RMS and max error against the delay, one line per controller and joint (log y)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    from matplotlib import pyplot
+
+    figure, axis = pyplot.subplots(figsize=(6, 4))
+    kept = [row for row in rows if not row['diverged']]
+    for key in sorted({(row['controller'], row['joint']) for row in kept}):
+        series = [row for row in kept if (row['controller'], row['joint']) == key]
+        delays = [row['delay'] * period * 1e3 for row in series]
+        label = f'{CONTROLLER_LABELS.get(key[0], key[0])}'
+        for metric, style in (('rms_error', '-o'), ('max_error', '--s')):
+            axis.semilogy(delays, [row[metric] for row in series], style,
+                          label=f'{label}, {"RMS" if metric == "rms_error" else "max"}')
+    axis.set_xlabel('command delay (ms)')
+    axis.set_ylabel('tracking error (rad)')
+    axis.grid(True, which='both', alpha=0.3)
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    pyplot.close(figure)
 
 
 def main(argv=None):
@@ -87,6 +114,7 @@ def main(argv=None):
     parser.add_argument('--delays', type=_integers, default=[0, 1, 2, 5, 10],
                         help='comma-separated command delays in samples')
     parser.add_argument('--json', help='also write the rows to this file')
+    parser.add_argument('--figure', help='also plot the errors against the delay (PNG)')
     args = parser.parse_args(argv)
     start = time.monotonic()
     try:
@@ -98,6 +126,8 @@ def main(argv=None):
     print(f'{args.scenario}, offline, command delay of d samples (Ts = {period * 1e3:g} ms),'
           f' {time.strftime("%Y-%m-%d")}, {time.monotonic() - start:.0f} s:')
     print(format_table(rows, period))
+    if args.figure:
+        plot(rows, period, args.figure)
     if args.json:
         with open(args.json, 'w') as stream:
             json.dump({'scenario': args.scenario, 'sample_period': period, 'rows': rows},

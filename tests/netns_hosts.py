@@ -138,16 +138,23 @@ class TwoHosts:
                      self.interface[role])
         return int(json.loads(result.stdout)[0]['stats64']['rx']['bytes'])
 
-    def wait_for_clock(self, role, samples, environment, timeout=120.0):
-        """Wait, from inside host ``role``, until the graph's /clock reaches sample ``samples``.
+    def clock_probe(self, role, samples, environment, timeout=120.0):
+        """Start, inside host ``role``, a probe that exits 0 once the graph's /clock reaches
+        sample ``samples`` (1 after ``timeout`` s); returned once it is subscribed.
 
-        A condition, not a delay (five processes on two hosts can take seconds to match).
-        Returns True when reached, False on timeout.
+        Started before the graph, so that it sees the samples as they come (a probe started
+        late would get the transient-local history of a run already over). A condition, not
+        a delay: five processes on two hosts can take seconds to match.
         """
-        result = self.run(role, [sys.executable, __file__, 'clock', str(samples), str(timeout)],
-                          env=environment, capture_output=True, text=True,
-                          timeout=timeout + 30)
-        return result.returncode == 0
+        probe = self.popen(role, [sys.executable, __file__, 'clock', str(samples),
+                                  str(timeout)],
+                           env=environment, stdout=subprocess.PIPE, text=True)
+        line = probe.stdout.readline()
+        if line.strip() != 'subscribed':
+            probe.kill()
+            probe.wait()
+            raise RuntimeError(f'the /clock probe did not start: {line!r}')
+        return probe
 
     def close(self):
         """Kill what still runs inside and delete the namespaces (and so the veth pair)."""
@@ -195,6 +202,7 @@ def _wait_for_clock(samples, timeout):
     def on_clock(message):
         latest[0] = max(latest[0], stamp_to_ns(message.clock))
     node.create_subscription(Clock, '/clock', on_clock, GRAPH_QOS)
+    print('subscribed', flush=True)
     executor = EventsExecutor()
     executor.add_node(node)
     deadline = time.monotonic() + timeout

@@ -160,18 +160,22 @@ def _realtime_run(tmp_path, hosts, name, disturb, recorder='plant'):
     sample 1000 (seen from the plant's host), and return (exit code, stderr, out)."""
     scenario = _scenario(tmp_path, 3.0)
     out = tmp_path / name
+    probe = hosts.clock_probe('plant', 1000, PROBE_ENVIRONMENT)
     process = subprocess.Popen(_arguments(hosts, scenario, out, recorder, '--mode',
                                           'realtime'),
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                env=ENVIRONMENT)
     try:
-        assert hosts.wait_for_clock('plant', 1000, PROBE_ENVIRONMENT), 'no sample 1000'
+        assert probe.wait(timeout=300) == 0, 'the plant did not reach sample 1000'
+        assert 'run complete' not in (out / 'logs' / 'arm_sim.log').read_text(), \
+            'the run was over before the fault could be injected'
         disturb()
         _, err = process.communicate(timeout=300)
     finally:
-        if process.poll() is None:
-            process.kill()
-            process.communicate()
+        for started in (probe, process):
+            if started.poll() is None:
+                started.kill()
+                started.communicate()
     assert _graph_processes(out) == []
     return process.returncode, err, out
 
@@ -234,11 +238,12 @@ def test_a_half_second_partition_engages_and_releases_the_watchdog(tmp_path, hos
     assert data.complete, data.warnings
     stamps = data[graph.TOPIC_JOINT_STATES].fields['stamp_ns']
     assert stamps[-1] == 2_999_000_000
-    if recorder == 'control':
-        # Recorded across the link: the samples of the partition that the plant's history
-        # (100 deep) could not resend are missing, and the run says how many.
-        assert int(np.max(np.diff(stamps))) > 100 * 1_000_000
-        assert re.search(r'the recording lost \d+ samples mid-run', err), err
+    lost = 3000 - np.unique(stamps).size
+    if lost:
+        # Recorded across the link (or outrun by the load): the samples that the plant's
+        # history (100 deep) could not resend after the partition are missing, and the run
+        # says how many.
+        assert f'the recording lost {lost} samples mid-run' in err, err
         assert code != 0, err
         return
     # The run reports it: not valid for the watchdog, metrics written from the bag.
