@@ -305,6 +305,62 @@ def test_compare_on_a_sweep_directory(tmp_path):
     assert 'Paired comparison against ABSMC + NDO' in text and box.name in text
 
 
+SEARCH = """scenario: paper_sim.yaml
+controllers: [pid_rc]
+set: {arm_sim.duration: 1.0}
+search:
+  box:
+    absmc_controller.pid_rc.kp: [1.0, 20.0]
+    absmc_controller.pid_rc.ki: {low: 10.0, high: 2000.0, log: true}
+  cost: {rms_error: 1.0, tv_u_per_s: 1.0e-4}
+  budget: 3
+  batch: 2
+  seed: 0
+"""
+
+
+def test_search_costs_its_trials_and_resumes_without_rerunning(tmp_path, capsys):
+    short_paper_sim(tmp_path)
+    spec = write_spec(tmp_path, SEARCH)
+    out = tmp_path / 'out'
+    assert sweep.main([str(spec), '--out', str(out), '--workers', '0', '--search']) == 0
+    with open(out / 'search.csv', newline='') as stream:
+        trials = list(csv.DictReader(stream))
+    assert [t['state'] for t in trials] == ['complete'] * 3
+    for trial in trials:
+        metrics = json.loads((out / 'cells' / trial['cells'] / 'metrics.json').read_text())
+        joint = metrics['per_joint']['joint_1']
+        assert float(trial['cost']) == joint['rms_error'] + 1.0e-4 * joint['tv_u_per_s']
+        cell = json.loads((out / 'cells' / trial['cells'] / 'cell.json').read_text())
+        kp = cell['parameters']['absmc_controller']['pid_rc.kp']
+        assert kp == [float(trial['absmc_controller.pid_rc.kp'])] and 1.0 <= kp[0] <= 20.0
+    best = min(trials, key=lambda t: float(t['cost']))
+    assert f'best trial {best["trial"]}: ' in capsys.readouterr().out
+    first = (out / 'search.csv').read_bytes()
+    stamps = {p: p.stat().st_mtime_ns for p in (out / 'cells').glob('*/cell.json')}
+    # the seeded sampler asks the same trials; their cells are in the store already
+    assert sweep.main([str(spec), '--out', str(out), '--workers', '0', '--search']) == 0
+    assert (out / 'search.csv').read_bytes() == first
+    assert {p: p.stat().st_mtime_ns for p in (out / 'cells').glob('*/cell.json')} == stamps
+
+
+@pytest.mark.parametrize('edit, reason', [
+    (('pid_rc.kp: [1.0, 20.0]', 'pid_rc.kpp: [1.0, 20.0]'), "unknown parameter 'pid_rc.kpp'"),
+    (('pid_rc.kp: [1.0, 20.0]', 'pid_rc.kp: [20.0, 1.0]'), 'expected [low, high]'),
+    (('tv_u_per_s: 1.0e-4', 'tv_u: 1.0e-4'), "unknown metric 'tv_u'"),
+    (('[pid_rc]', '[pid_rc, absmc]'), 'exactly one controller'),
+])
+def test_bad_search_fails_before_any_cell_runs(tmp_path, capsys, edit, reason):
+    short_paper_sim(tmp_path)
+    assert SEARCH.count(edit[0]) == 1
+    spec = write_spec(tmp_path, SEARCH.replace(*edit))
+    out = tmp_path / 'out'
+    assert sweep.main([str(spec), '--out', str(out), '--workers', '0', '--search']) == 2
+    err = capsys.readouterr().err
+    assert reason in err and len(err.strip().splitlines()) == 1, err
+    assert not out.exists()
+
+
 def test_hash_covers_resolved_values_not_spelling(tmp_path):
     short_paper_sim(tmp_path)
     one = write_spec(tmp_path, 'scenario: paper_sim.yaml\nset: {absmc_controller.absmc.k3: '

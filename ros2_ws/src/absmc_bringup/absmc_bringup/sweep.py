@@ -27,6 +27,7 @@ results.csv and cells/<hash>/cell.json); 2 a bad spec or argument, before any ce
 """
 
 import argparse
+import io
 import json
 import os
 import signal
@@ -167,14 +168,22 @@ def main(argv=None):
                        'in this process)')
     where.add_argument('--scheduler', metavar='tcp://HOST:PORT',
                        help='a running dask scheduler with its workers')
+    parser.add_argument('--search', action='store_true',
+                        help="run the spec's gain search (absmc_bringup.sweep_search)")
     args = parser.parse_args(argv)
     if args.workers is not None and args.workers < 0:
         parser.error(f'--workers {args.workers}: expected 0 or more')
     workers = default_workers() if args.workers is None else args.workers
     store = sweep_run.CellStore(args.out)
     started = time.monotonic()
+    if args.search:
+        return _main_search(args, store, workers)
     try:
-        cells, builds = expand(read_spec(args.spec), args.spec)
+        spec = read_spec(args.spec)
+        if 'search' in spec:
+            raise AbsmcError(f'sweep spec {args.spec!r} has a search section; run it with '
+                             '--search')
+        cells, builds = expand(spec, args.spec)
         print(f'{PROG}: {args.spec}: {len(cells)} cells valid ({builds} core builds) in '
               f'{time.monotonic() - started:.1f} s', file=sys.stderr)
         store.root.mkdir(parents=True, exist_ok=True)
@@ -202,6 +211,55 @@ def main(argv=None):
     print(f'{PROG}: ran {ran} cells ({failed} not ok), skipped {skipped} done before, in '
           f'{time.monotonic() - started:.1f} s', file=sys.stderr)
     return code
+
+
+def _main_search(args, store, workers):
+    """``--search``: the spec's gain search, its trials' cells run as a sweep's."""
+    from absmc_bringup import sweep_search
+    try:
+        spec = read_spec(args.spec)
+        sweep_search.check(spec, args.spec)
+        store.root.mkdir(parents=True, exist_ok=True)
+    except AbsmcError as error:
+        print(f'{PROG}: error: {error}', file=sys.stderr)
+        return 2
+    except OSError as error:
+        print(f'{PROG}: error: cannot create {args.out!r}: {error.strerror}', file=sys.stderr)
+        return 2
+    cluster = client = None
+    try:
+        if args.scheduler is not None:
+            client = sweep_run.connect(args.scheduler)
+        elif workers > 0:
+            cluster, client = sweep_run.start_local_cluster(workers)
+
+        def run_cells(cells):
+            progress = sweep_run.Progress(len(cells), 0, io.StringIO())   # trials are printed
+            if client is None:
+                sweep_run.run_serial(cells, store, progress)
+            else:
+                sweep_run.run_dask(cells, store, progress, client)
+
+        best, rows = sweep_search.run_search(spec, args.spec, store, run_cells, sys.stderr)
+    except KeyboardInterrupt:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        return interrupted(PROG)
+    except AbsmcError as error:
+        print(f'{PROG}: error: {error}', file=sys.stderr)
+        return 2
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    print(f'{PROG}: wrote {store.root / "search.csv"} ({len(rows)} trials)', file=sys.stderr)
+    if best is None:
+        print(f'{PROG}: error: no trial completed', file=sys.stderr)
+        return EXIT_CELLS_FAILED
+    print(f'best trial {best["trial"]}: cost {best["cost"]:.6g} at '
+          + ', '.join(f'{k}={best[k]:.6g}' for k in best if k not in (
+              'trial', 'state', 'cost', 'cells')))
+    return 0
 
 
 def _finish(cells, store, interrupted_run=False):

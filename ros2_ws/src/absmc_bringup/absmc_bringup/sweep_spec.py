@@ -12,6 +12,7 @@ A spec is a YAML map::
       absmc_controller.absmc.k3: [100, 150, 200]
     cases:                         # override sets, each crossed with the grid
       - {arm_sim.disturbances: ['joint_1 d3 sine amplitude=4.0 omega=1.0']}
+    search: {...}                  # a gain search instead (absmc_bringup.sweep_search)
 
 Keys are ``<section>.<parameter>`` in the scenario's own names (``/**.mode``,
 ``arm_sim.duration``, ``absmc_controller.absmc.k3``). A number given for a per-joint
@@ -40,7 +41,7 @@ from absmc_common.parameters import ParameterError, read_parameter_file, short_r
 import absmc_controller.controllers
 from absmc_controller.controllers import CONTROLLER_TYPES
 
-SPEC_KEYS = ('scenario', 'controllers', 'seeds', 'seed_key', 'set', 'grid', 'cases')
+SPEC_KEYS = ('scenario', 'controllers', 'seeds', 'seed_key', 'set', 'grid', 'cases', 'search')
 DEFAULT_SEED_KEY = 'realism.seed'
 # Bumped when what a cell's hash covers changes: old results are then not reused.
 HASH_FORMAT = 1
