@@ -21,6 +21,8 @@ core (``--workers N``, ``--workers 0`` runs them in this process, without Dask);
 ``--scheduler`` uses a running ``dask scheduler`` and its ``dask worker`` processes, which
 need this workspace (``source scripts/env.sh``) but no scenario files.
 
+``--search`` runs the spec's gain search instead (:mod:`absmc_bringup.sweep_search`).
+
 Exit codes: 0 every cell ran and is valid; 1 a cell failed or is not valid (its error is in
 results.csv and cells/<hash>/cell.json); 2 a bad spec or argument, before any cell runs;
 130 interrupted (finished cells are kept).
