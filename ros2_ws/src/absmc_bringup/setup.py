@@ -34,6 +34,7 @@ setup(
             'recorder = absmc_bringup.recorder_node:main',
             'prepare = absmc_bringup.entry_points:prepare',
             'sweep = absmc_bringup.entry_points:sweep',
+            'tune = absmc_bringup.entry_points:tune',
             'graph_container = absmc_bringup.graph_container:main',
             'player = absmc_bringup.player_node:main',
             'foxglove_bridge = absmc_bringup.foxglove_bridge:main',

@@ -16,3 +16,8 @@ def prepare():
 def sweep():
     """``ros2 run absmc_bringup sweep``: :func:`absmc_bringup.sweep.main`."""
     return run_tool('sweep', 'absmc_bringup.sweep:main')
+
+
+def tune():
+    """``ros2 run absmc_bringup tune``: :func:`absmc_bringup.tune.main`."""
+    return run_tool('tune', 'absmc_bringup.tune:main')
