@@ -72,7 +72,7 @@ def render_snapshots(trace, scenario, indices):
     plant = arm_sim.config.build_plant(scenario.nodes[graph.NODE_ARM_SIM],
                                        scenario.joint_names, scenario.period_ns)
     try:
-        if not hasattr(plant, 'render_image'):
+        if not plant.can_render:
             raise AnalysisError(f'scenario {scenario.name!r}: its plant '
                                 f'({type(plant).__name__}) cannot be drawn; render needs '
                                 'plant_type dual_arm')
@@ -82,8 +82,7 @@ def render_snapshots(trace, scenario, indices):
             images.append(plant.render_image(*IMAGE_SIZE, **CAMERA))
         return images
     finally:
-        if hasattr(plant, 'close'):
-            plant.close()
+        plant.close()
 
 
 def _title(trace):

@@ -219,15 +219,15 @@ class _CartesianRecorder:
     def shapes(plant, trajectory, steps):
         """Trace field -> array shape for the data this plant and trajectory have."""
         shapes = {}
-        if hasattr(plant, 'end_effector_poses'):
+        if plant.has_end_effectors:
             shapes['ee_position'] = (steps, len(ARM_SIDES), 3)
-        if hasattr(plant, 'wrist_wrenches'):
+        if plant.has_end_effectors:
             shapes['wrist_wrench'] = (steps, len(ARM_SIDES), 6)
-        if getattr(plant, 'box', None) is not None:
+        if plant.box is not None:
             shapes['box_pose'] = (steps, 7)
             shapes['box_closure_wrench'] = (steps, 6)
             shapes['box_closure_error'] = (steps, 2)
-        if hasattr(trajectory, 'cartesian_sample'):
+        if trajectory.is_cartesian:
             shapes['ee_reference'] = (steps, len(ARM_SIDES), 3)
         return shapes
 

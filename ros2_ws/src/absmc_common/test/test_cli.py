@@ -55,7 +55,7 @@ def test_ctrl_c_while_report_imports_numpy_gives_no_traceback(tmp_path):
     assert err.strip().splitlines()[-1] == 'report: interrupted', err
 
 
-SECOND_SIGINT = '''
+SECOND_SIGINT = """
 import os
 import signal
 import sys
@@ -80,7 +80,7 @@ def main(argv):
 
 
 sys.exit(run_tool('twice', '__main__:main', [sys.argv[1]]))
-'''
+"""
 
 
 def test_a_second_ctrl_c_while_the_tool_exits_adds_no_traceback(tmp_path):

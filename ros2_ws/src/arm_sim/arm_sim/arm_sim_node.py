@@ -117,12 +117,12 @@ class ArmSimNode(Node):
         # in its sensor frame, {side: (publisher, encoder)}; empty for the other plants.
         self._ee_pose_pubs = {}
         self._wrist_wrench_pubs = {}
-        if hasattr(self.plant, 'end_effector_poses'):
+        if self.plant.has_end_effectors:
             for side, topic in graph.TOPIC_EE_POSES.items():
                 self._ee_pose_pubs[side] = (
                     self.create_publisher(PoseStamped, topic, GRAPH_QOS),
                     PoseStampedEncoder(f'{side}_base'))
-        if hasattr(self.plant, 'wrist_wrenches'):
+        if self.plant.has_end_effectors:
             for side, topic in graph.TOPIC_WRIST_WRENCHES.items():
                 self._wrist_wrench_pubs[side] = (
                     self.create_publisher(WrenchStamped, topic, GRAPH_QOS),

@@ -118,7 +118,7 @@ from absmc_common.timing import ns_to_s
 from arm_sim import robot_model
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.errors import ArmSimError
-from arm_sim.plant import DriveLimited
+from arm_sim.plant import Plant
 
 GRAVITY = 9.81                  # m/s², along -z
 MAX_JOINT_VELOCITY = 1e6        # rad/s: PyBullet's velocity clamp, raised so it never acts
@@ -537,7 +537,7 @@ def motor_parameter_values(posture=NOMINAL_POSTURE, urdf_path=None):
 
 
 # --- the plant ---------------------------------------------------------------------------
-class DualArmPlant(DriveLimited, Closing):
+class DualArmPlant(Closing, Plant):
     """The dual-arm humanoid: 14 DC-motor joints, multibody dynamics by PyBullet.
 
     Same interface as :class:`arm_sim.plant.AnalyticJointPlant`.
@@ -577,6 +577,9 @@ class DualArmPlant(DriveLimited, Closing):
         Coulomb, Stribeck and stiction beside B (None: viscous only); see "Friction" in
         the module documentation.
     """
+
+    has_end_effectors = True
+    can_render = True
 
     def __init__(self, model, disturbances, initial_state, period_ns, substeps=2,
                  armature=None, inertia_changes=(), urdf_path=None, gravity=GRAVITY,

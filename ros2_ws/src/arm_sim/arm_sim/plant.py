@@ -4,6 +4,7 @@ The command is held over each sample (zero-order hold); the disturbances are eva
 every RK4 stage, so time-varying disturbances are integrated, not sampled.
 """
 
+import abc
 import math
 
 import numpy as np
@@ -118,8 +119,23 @@ class DriveLimits:
         return False
 
 
-class DriveLimited:
-    """Base of the plants: the drive between the command and the motor, and the sensors.
+class Plant(abc.ABC):
+    """The plant contract: what every arm_sim plant offers its node and the offline runner.
+
+    Every plant (AnalyticJointPlant, pybullet_plant.PyBulletSingleLinkPlant,
+    dual_arm_plant.DualArmPlant) has
+
+    - ``joint_count`` (n), ``period_ns`` (Ts in ns), ``step_index`` (k) and ``time_ns``;
+    - ``state``: the true state, shape (3, n), rows q (rad), dq (rad/s), i (A), settable;
+    - ``measured_state`` and ``sensors_ideal``: what its sensors report (below);
+    - ``step(command)``: applies n voltages over one sample, returns the applied voltages;
+    - ``true_disturbance()``: (2, n) D2 (rad/s²) and D3 (A/s) at the current sample;
+    - ``close()``: releases what the plant holds (a physics server), safe to call twice.
+
+    Optional capabilities are asked through the contract, not by probing attributes:
+    ``has_end_effectors`` (``end_effector_poses()``, ``wrist_wrenches(frame)``),
+    ``can_render`` (``render_image(...)``) and ``box`` (the carried payload or None; with
+    one, ``box_pose()`` and ``box_closure()``).
 
     ``step`` passes its command through ``drive`` (DriveLimits, the command-limit guard),
     then ``power`` (arm_sim.drive.PowerStage: delay, slew, supply, current foldback); at the
@@ -131,6 +147,30 @@ class DriveLimited:
     drive = None
     power = None
     sensors = None
+    has_end_effectors = False
+    can_render = False
+    box = None
+
+    @property
+    @abc.abstractmethod
+    def joint_count(self):
+        """Number of joints n."""
+
+    @property
+    @abc.abstractmethod
+    def time_ns(self):
+        """Time of the current sample in ns."""
+
+    @abc.abstractmethod
+    def step(self, command):
+        """Apply ``command`` (n voltages, V) over one sample; return the applied voltages."""
+
+    @abc.abstractmethod
+    def true_disturbance(self):
+        """The lumped disturbances at the current sample, (2, n): D2 in rad/s², D3 in A/s."""
+
+    def close(self):
+        """Release what the plant holds; the analytic plant holds nothing."""
 
     def _drive_command(self, command):
         """The voltages to apply for ``command``: checked (checked_command), then limited."""
@@ -174,7 +214,7 @@ class DriveLimited:
         return self.sensors.measurement.copy()
 
 
-class AnalyticJointPlant(DriveLimited):
+class AnalyticJointPlant(Plant):
     """n DC-motor joints of eq. (1) with injected disturbances.
 
     Parameters

@@ -73,7 +73,7 @@ import pybullet
 from absmc_common.resources import Closing
 from absmc_common.timing import ns_to_s
 from arm_sim.errors import ArmSimError
-from arm_sim.plant import DriveLimited
+from arm_sim.plant import Plant
 
 GRAVITY = 9.81           # m/s², along -z
 LINK_MASS = 0.36         # kg, per link
@@ -179,7 +179,7 @@ def single_link_urdf(joint_names, inertia, gravity_coefficient, link_mass=LINK_M
     return '\n'.join(lines) + '\n'
 
 
-class PyBulletSingleLinkPlant(DriveLimited, Closing):
+class PyBulletSingleLinkPlant(Closing, Plant):
     """n DC-motor joints of eq. (1), mechanics by PyBullet, with injected disturbances.
 
     Same interface as :class:`arm_sim.plant.AnalyticJointPlant`.

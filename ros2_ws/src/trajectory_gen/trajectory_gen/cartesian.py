@@ -425,6 +425,9 @@ class CartesianTrajectory:
         limit), ``singular_value_min`` (m/rad), ``construction_time`` (s), ``knots``.
     """
 
+    # Has cartesian_sample(t): the hand references beside the joint reference.
+    is_cartesian = True
+
     def __init__(self, path, initial_posture, kinematics, hold_orientation=True,
                  knot_spacing=0.01, name='cartesian', hint=''):
         started = time.perf_counter()

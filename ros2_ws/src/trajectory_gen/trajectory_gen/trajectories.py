@@ -44,6 +44,9 @@ class SineTrajectory:
         In rad.
     """
 
+    # Joint-space only: no cartesian_sample (CartesianTrajectory has one).
+    is_cartesian = False
+
     def __init__(self, amplitude, omega, phase, offset):
         arrays = [np.asarray(v, float).reshape(-1) for v in (amplitude, omega, phase, offset)]
         n = max(a.size for a in arrays)

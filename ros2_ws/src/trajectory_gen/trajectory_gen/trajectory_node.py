@@ -32,7 +32,7 @@ class TrajectoryNode(Node):
         # CDR bytes in and out (absmc_common.cdr), not rclpy message objects: cheaper.
         self._reference_encoder = MultiArrayEncoder((('derivative', 4), ('joint', n)))
         self._cartesian_pub = None
-        if hasattr(self.trajectory, 'cartesian_sample'):
+        if self.trajectory.is_cartesian:
             self._cartesian_pub = self.create_publisher(
                 Float64MultiArray, graph.TOPIC_EE_REFERENCE, GRAPH_QOS)
             self._cartesian_encoder = MultiArrayEncoder((('arm', 2), ('axis', 3)))
