@@ -19,7 +19,9 @@ interrupted sweep resumes. At the end (also after a Ctrl-C, over the cells done 
 By default the cells run on a LocalCluster with one single-threaded worker process per
 core (``--workers N``, ``--workers 0`` runs them in this process, without Dask);
 ``--scheduler`` uses a running ``dask scheduler`` and its ``dask worker`` processes, which
-need this workspace (``source scripts/env.sh``) but no scenario files.
+need this workspace (``source scripts/env.sh``) but no scenario files. A Ctrl-C closes a
+LocalCluster (its workers stop); a remote scheduler's workers are not ours to stop: the
+cells not started are cancelled, a running one finishes there and its result is dropped.
 
 ``--search`` runs the spec's gain search instead (:mod:`absmc_bringup.sweep_search`).
 
@@ -138,7 +140,8 @@ def execute(cells, store, workers=None, scheduler=None, stream=None):
         else:
             client = sweep_run.connect(scheduler)
             count = len(client.scheduler_info().get('workers', {}))
-            where = f'{scheduler} ({count} workers now)'
+            where = f'{scheduler} ({count} workers now' + (
+                '; the cells wait for one)' if count == 0 else ')')
         try:
             print(f'{PROG}: running on {where}', file=stream)
             link = sweep_run.dashboard(client)

@@ -162,6 +162,7 @@ class Progress:
         self.tty = self.stream.isatty()
         self.interval = interval
         self.last = -math.inf
+        self.printed = None
 
     def update(self, failed=False):
         self.done += 1
@@ -181,8 +182,9 @@ class Progress:
         if self.tty:
             end = '\n' if final else ''
             print('\r' + self.line() + '\033[K', end=end, file=self.stream, flush=True)
-        elif final or now - self.last >= self.interval:
-            print(self.line(), file=self.stream, flush=True)
+        elif (final or now - self.last >= self.interval) and self.line() != self.printed:
+            self.printed = self.line()
+            print(self.printed, file=self.stream, flush=True)
             self.last = now
 
 
