@@ -315,7 +315,7 @@ def _check_cores(cells, seed_key, where):
     """
     section, name = seed_key.split('.', 1)
     controller = graph.NODE_CONTROLLER
-    built, controllers = set(), set()
+    built, controllers, controller_builds = set(), set(), 0
     for cell in cells:
         sections = {s: dict(v) for s, v in cell.sections.items()}
         sections.get(section, {}).pop(name, None)
@@ -338,9 +338,10 @@ def _check_cores(cells, seed_key, where):
                 except AbsmcError as error:
                     raise BringupError(f'{scenario.path}: {controller}: {error}') from None
                 controllers.add(controller_key)
+                controller_builds += 1
         except BringupError as error:
             raise BringupError(f'{where}{cell.describe()}: {error}') from None
-    return len(built) + len(controllers)
+    return len(built) + controller_builds
 
 
 def scenario_from_sections(path, sections):
