@@ -105,6 +105,7 @@ def graph(tmp_path_factory):
             assert process.poll() is None, process.communicate()
             assert time.monotonic() < deadline, 'the graph did not reach sample 500'
             time.sleep(0.05)
+        clock.out = tmp / 'run'
         yield clock
     finally:
         clock.close()
@@ -232,6 +233,38 @@ def test_param_verbs_on_the_running_graph(graph):
     dumped = yaml.safe_load(ros2('param', 'dump', '/arm_sim').stdout)
     assert dumped['/arm_sim']['ros__parameters']['sample_period'] == 0.001
     assert ros2('param', 'get', '/nobody', 'x').stderr == 'Node not found\n'
+
+
+def test_param_set_of_a_gain_on_the_running_controller(graph):
+    # Last of the graph's tests: the gain changes the run from here on.
+    node = '/absmc_controller'
+    before = ros2('param', 'get', node, 'absmc.k1').stdout
+    assert before.startswith("Double values are: array('d', [")
+    described = ros2('param', 'describe', node, 'absmc.k1').stdout.splitlines()
+    assert '    Read only: true' not in described and '  Type: double array' in described
+    # refused with the parameter file's own messages, and the value kept
+    for value, reason in (('[-1.0]', 'absmc_controller: absmc.k1 = [-1.0] is out of range '
+                                     '[0.0, inf] 1/s'),
+                          ('[1.0, 2.0]', 'absmc.k1: expected 1 value (one per joint), got 2')):
+        refused = ros2('param', 'set', node, 'absmc.k1', value)
+        assert refused.stderr == f'Setting parameter failed: {reason}\n', refused.stderr
+        assert ros2('param', 'get', node, 'absmc.k1').stdout == before
+    refused = ros2('param', 'set', node, 'smc_sign.k1', '[5.0]')
+    assert 'not a gain of the running controller absmc' in refused.stderr
+    read_only = ros2('param', 'set', node, 'absmc.mu2', '[1.0]')
+    assert read_only.stderr == ('Setting parameter failed: Trying to set a read-only '
+                                'parameter: absmc.mu2.\n')
+    accepted = ros2('param', 'set', node, 'absmc.k1', '[42.5]')
+    assert accepted.stdout == 'Set parameter successful\n', accepted.stderr
+    assert ros2('param', 'get', node, 'absmc.k1').stdout == \
+        "Double values are: array('d', [42.5])\n"
+    log = graph.out / 'logs' / 'absmc_controller.log'
+    deadline = time.monotonic() + 30
+    while 'absmc.k1 = [42.5] from sample ' not in log.read_text():
+        assert time.monotonic() < deadline, log.read_text()[-2000:]
+        time.sleep(0.1)
+    line = [li for li in log.read_text().splitlines() if 'absmc.k1 = [42.5]' in li][0]
+    assert int(line.split('from sample ')[1].split()[0]) > 500
 
 
 @pytest.fixture

@@ -503,9 +503,8 @@ def param_get(args):
     label = GET_LABELS.get(value.type, (None,))[0]
     if label is None:
         raise VerbError(f"Unknown parameter type '{value.type}'")
+    # Printed as rclpy holds it (array('d', [...]) for numbers), as ros2cli prints it.
     result = getattr(value, GET_LABELS[value.type][1])
-    if isinstance(result, array.array) or type(result).__module__ == 'numpy':
-        result = result.tolist()
     print(result if args.hide_type else f'{label} {result}')
     return 0
 

@@ -48,6 +48,9 @@ class Param:
     kind : str, optional
         One of ``bool, integer, double, string, double_array, integer_array,
         string_array``; needed when the default is an empty list.
+    dynamic : bool
+        Settable on a running node (``ros2 param set``), checked as at start-up, where the
+        node applies it (absmc_common.ros_parameters.accept_updates); read-only otherwise.
     """
 
     name: str
@@ -58,6 +61,7 @@ class Param:
     high: float = None
     choices: tuple = ()
     kind: str = None
+    dynamic: bool = False
 
     def __post_init__(self):
         if self.kind is None:

@@ -29,7 +29,7 @@ _BUILTIN_PREFIXES = ('use_sim_time', 'start_type_description_service', 'qos_over
 def _descriptor(param):
     descriptor = ParameterDescriptor(
         name=param.name, type=_TYPES[param.kind].value, description=param.full_description,
-        read_only=True)
+        read_only=not param.dynamic)
     if param.kind == 'double' and (param.low is not None or param.high is not None):
         descriptor.floating_point_range = [FloatingPointRange(
             from_value=-sys.float_info.max if param.low is None else float(param.low),
@@ -85,4 +85,44 @@ def declare_parameters(node, specs):
     return values
 
 
-__all__ = ['declare_parameters', 'ParameterError']
+def accept_updates(node, specs, values, apply):
+    """Let ``ros2 param set`` change the specs marked ``dynamic``, checked as at start-up.
+
+    rclpy refuses the other specs itself (read-only) and a change of type. A dynamic value
+    goes through :func:`absmc_common.parameters.validate` (the parameter file's messages),
+    then ``apply(name, value)``, which may refuse it by raising ParameterError; a refusal's
+    message is the reason ``ros2 param set`` prints. Called between two callbacks of the
+    node's executor, so what ``apply`` changes holds from the next message on.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node whose parameters were declared by :func:`declare_parameters`.
+    specs : sequence of absmc_common.parameters.Param
+        The same specs.
+    values : dict
+        Their validated values (updated in place as changes are accepted).
+    apply : callable
+        ``apply(name, value)`` with the validated value.
+    """
+    from rcl_interfaces.msg import SetParametersResult
+
+    dynamic = {param.name for param in specs if param.dynamic}
+    where = f'{node.get_name()}: '
+
+    def on_set(parameters):
+        # rclpy holds number arrays as array.array: as lists, the parameter file's form.
+        changed = {p.name: p.value.tolist() if hasattr(p.value, 'tolist') else p.value
+                   for p in parameters if p.name in dynamic}
+        try:
+            checked = validate(specs, changed, where) if changed else {}
+            for name in changed:
+                apply(name, checked[name])
+        except ParameterError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        values.update({name: checked[name] for name in changed})
+        return SetParametersResult(successful=True)
+    node.add_on_set_parameters_callback(on_set)
+
+
+__all__ = ['accept_updates', 'declare_parameters', 'ParameterError']

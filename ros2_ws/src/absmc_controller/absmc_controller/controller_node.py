@@ -20,9 +20,10 @@ from absmc_common import graph
 from absmc_common.cdr import CommandEncoder, JointStateDecoder, MultiArrayDecoder
 from absmc_common.cdr import MultiArrayEncoder
 from absmc_common.errors import AbsmcError
+from absmc_common.parameters import ParameterError, per_joint
 from absmc_common.ros_messages import GRAPH_QOS
 from absmc_common.ros_node import run_node
-from absmc_common.ros_parameters import declare_parameters
+from absmc_common.ros_parameters import accept_updates, declare_parameters
 from absmc_common.sync import SampleAligner
 from absmc_common.timing import period_to_ns
 from absmc_controller.controllers import build_controller, PARAMETERS
@@ -37,6 +38,9 @@ class ControllerNode(Node):
         self.joint_names = tuple(values['joint_names'])
         n = self.joint_count = len(self.joint_names)
         self.controller = build_controller(values, n, values['sample_period'])
+        self.controller_type = values['controller_type']
+        self._last_sample = -1
+        accept_updates(self, graph.COMMON_PARAMETERS + PARAMETERS, values, self._apply_gain)
         self.period_ns = period_to_ns(values['sample_period'])
         self.invalid_commands = 0
         self.rejected_inputs = 0
@@ -75,6 +79,16 @@ class ControllerNode(Node):
                 raw=True)
         self.get_logger().info(f'controller {values["controller_type"]} on {n} joints')
 
+    def _apply_gain(self, name, value):
+        """``ros2 param set`` of a gain k1..k3 (validated): used from the next sample on."""
+        prefix, _, gain = name.rpartition('.')
+        if prefix != self.controller_type:
+            raise ParameterError(f'{self.get_name()}: {name}: not a gain of the running '
+                                 f'controller {self.controller_type}')
+        setattr(self.controller, gain, per_joint(value, name, self.joint_count))
+        self.get_logger().info(f'{name} = {list(value)} from sample {self._last_sample + 1} '
+                               'on (ros2 param set)')
+
     def _on_input(self, stream, message):
         sample = self._aligner.push(stream, message)
         if sample is not None:
@@ -102,7 +116,7 @@ class ControllerNode(Node):
             k = max(self._aligner.released + self._aligner.dropped - 1, 0)
             self._command_pub.publish(self._command_encoder.encode(k, self._zero))
             return
-        k = max(round(joints.stamp_ns / self.period_ns), 0)
+        k = self._last_sample = max(round(joints.stamp_ns / self.period_ns), 0)
         command = self.controller.step(joints.position, joints.velocity, motors[0], reference,
                                        estimate)
         if not np.isfinite(command).all():

@@ -26,12 +26,13 @@ CONTROLLER_TYPES = ('absmc', 'absmc_no_ndo', 'smc_sign', 'pid_rc')
 
 def _backstepping_parameters(prefix, k, mu2, xi2, delta3, xi3, adaptive):
     params = [
+        # k1..k3 can be changed on the running node (ControllerNode applies them).
         Param(f'{prefix}.k1', [k[0]], 'back-stepping gain k1 (position), per joint', '1/s',
-              low=0.0),
+              low=0.0, dynamic=True),
         Param(f'{prefix}.k2', [k[1]], 'back-stepping gain k2 (velocity), per joint', '1/s',
-              low=0.0),
+              low=0.0, dynamic=True),
         Param(f'{prefix}.k3', [k[2]], 'back-stepping gain k3 (current), per joint', '1/s',
-              low=0.0),
+              low=0.0, dynamic=True),
         Param(f'{prefix}.mu2', [mu2], 'switching gain of step 2, per joint', 'rad/s^2',
               low=0.0),
         Param(f'{prefix}.delta3', [delta3],
