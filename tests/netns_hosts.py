@@ -139,8 +139,9 @@ class TwoHosts:
         return int(json.loads(result.stdout)[0]['stats64']['rx']['bytes'])
 
     def clock_probe(self, role, samples, environment, timeout=120.0):
-        """Start, inside host ``role``, a probe that exits 0 once the graph's /clock reaches
-        sample ``samples`` (1 after ``timeout`` s); returned once it is subscribed.
+        """Start, inside host ``role``, a probe that prints 'reached' (and exits 0) once the
+        graph's /clock reaches sample ``samples`` (exit 1 after ``timeout`` s); returned
+        once it is subscribed.
 
         Started before the graph, so that it sees the samples as they come (a probe started
         late would get the transient-local history of a run already over). A condition, not
@@ -208,6 +209,9 @@ def _wait_for_clock(samples, timeout):
     deadline = time.monotonic() + timeout
     while latest[0] < samples * 1_000_000 and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
+    if latest[0] >= samples * 1_000_000:
+        # Said at once: tearing rclpy down can take seconds on a loaded machine.
+        print('reached', flush=True)
     node.destroy_node()
     rclpy.try_shutdown()
     return 0 if latest[0] >= samples * 1_000_000 else 1
