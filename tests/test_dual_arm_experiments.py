@@ -181,6 +181,19 @@ def test_exp3_wrist_sensors_share_the_box_weight(runs):
                                              pytest.approx(0.05, abs=1e-3)]
 
 
+def test_exp3_report_of_the_offline_run_is_its_document(runs, tmp_path):
+    # issue 10: report's own builder dropped waypoint_holds and box; now one builder
+    from absmc_analysis.report import report
+    from absmc_bringup.offline import write_results
+    scenario, trace, _ = runs('exp3_box', 'absmc')
+    expected = write_results(trace, scenario, tmp_path / 'offline')
+    document, _, _, _ = report(tmp_path / 'offline', tmp_path / 'report', jobs=1)
+    assert document['source'] == 'trace' and 'box' in document
+    assert targets.arm(document, 'left')['waypoint_errors_m']
+    assert {k: v for k, v in document.items() if k != 'source'} == \
+        {k: v for k, v in expected.items() if k != 'source'}
+
+
 # --- joint_sine -----------------------------------------------------------------------------
 def test_joint_sine_absmc_tracks_every_joint(runs):
     _, _, absmc = runs('joint_sine', 'absmc')

@@ -113,6 +113,37 @@ def test_recorded_run_equals_the_offline_runner(paper_sim_run):
                                rtol=0, atol=1e-9)
 
 
+def _documents_agree(document, reference, rtol):
+    """Every entry of the reference document but its source, in document, equal to rtol."""
+    for key, value in reference.items():
+        if key != 'source':
+            assert key in document, key
+            if rtol == 0:
+                assert document[key] == value, key
+            else:
+                assert document[key] == pytest.approx(value, rel=rtol, abs=1e-12), key
+
+
+@pytest.mark.smoke
+def test_one_metrics_document_from_offline_the_bag_and_the_report(paper_sim_run, tmp_path):
+    # issue 10: the offline runner, bag_metrics and report share one document builder
+    scenario = Scenario.load('paper_sim')
+    offline_out = tmp_path / 'offline'
+    offline.write_results(offline.run(scenario), scenario, offline_out)
+    offline_document = json.loads((offline_out / 'metrics.json').read_text())
+    bag_document = json.loads((paper_sim_run / 'metrics.json').read_text())
+    _documents_agree(bag_document, offline_document, rtol=1e-6)   # lockstep = offline
+    for run, expected, source in ((paper_sim_run, bag_document, 'bag'),
+                                  (offline_out, offline_document, 'trace')):
+        result = subprocess.run(['ros2', 'run', 'absmc_analysis', 'report', str(run),
+                                 '--out', str(tmp_path / f'report_{source}'), '--jobs', '1'],
+                                capture_output=True, text=True, timeout=600, env=ENVIRONMENT)
+        assert result.returncode == 0, result.stderr
+        document = json.loads((tmp_path / f'report_{source}' / 'metrics.json').read_text())
+        assert document['source'] == source and set(document) == set(expected)
+        _documents_agree(document, expected, rtol=0)
+
+
 @pytest.mark.parametrize('controller', [c for c in CONTROLLER_TYPES if c != 'absmc'])
 def test_every_controller_in_the_container_layout_equals_offline(tmp_path, controller):
     scenario = _short_scenario(tmp_path, 5.0)

@@ -192,7 +192,7 @@ def _plant_only(tmp_path, arm_overrides, extra):
 
 
 def test_huge_realtime_command_is_clamped_to_the_supply(tmp_path):
-    from absmc_analysis.bag_metrics import plant_status_document
+    from absmc_analysis.document import plant_status_document
 
     status, arm, code = _plant_only(tmp_path, {'duration': 0.5},
                                     _commander(1_000_000, 1e12))
@@ -207,7 +207,7 @@ def test_huge_realtime_command_is_clamped_to_the_supply(tmp_path):
 
 
 def test_plant_out_of_its_physical_range_is_flagged(tmp_path):
-    from absmc_analysis.bag_metrics import plant_status_document, plant_status_warnings
+    from absmc_analysis.document import plant_status_document, plant_status_warnings
 
     # The limit moved out of the way (a user's choice): the plant leaves its range, here
     # a current bound of 1 kA (the default bound scales with the limit).

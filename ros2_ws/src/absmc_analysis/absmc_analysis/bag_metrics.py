@@ -1,108 +1,24 @@
 """Metrics of a recorded run, in the schema of the offline runner's metrics.json (ROS-free).
 
 :func:`metrics_from_bag` reads the bag with :func:`absmc_analysis.bag_reader.read_trace`
-(lockstep alignment by message order) and returns the document that
-``absmc_bringup.offline.metrics_document`` gives for the same run, with ``source = 'bag'``,
-so the two can be compared key by key.
+and builds its document with :func:`absmc_analysis.document.metrics_document`, the builder
+the offline runner uses, with ``source = 'bag'``, so the two can be compared key by key.
 """
+
+import dataclasses
 
 from absmc_analysis.bag_reader import read_bag, read_trace, sample_period_of, with_warnings
 from absmc_analysis.bag_reader import TRACE_OPTIONAL_TOPICS, TRACE_REQUIRED_TOPICS
+from absmc_analysis.document import invalid_run_code, metrics_document, plant_status_warnings
+from absmc_analysis.document import write_document
 from absmc_analysis.errors import AnalysisError
 from absmc_analysis.freshness import command_freshness
-from absmc_analysis.metrics import ARM_METRIC_UNITS, compute_metrics, format_summary
-from absmc_analysis.metrics import METRIC_UNITS
+from absmc_analysis.metrics import format_summary
 from absmc_common.graph import PLANT_STATUS_LABELS, TOPIC_PLANT_STATUS
 
-
-def plant_status_document(status):
-    """The ``plant_status`` and ``physical_range`` entries of a metrics document.
-
-    Parameters
-    ----------
-    status : dict or None
-        The plant's counters keyed by absmc_common.graph.PLANT_STATUS_LABELS (None: not
-        known, an older bag).
-
-    Returns
-    -------
-    dict
-        ``plant_status`` (the counters, or None) and ``physical_range``: ``ok`` (no sample
-        out of the plant's physical range: a non-finite state, a current above its bound,
-        a joint beyond its limits), ``out_of_range_samples`` and ``limited_commands``
-        (commands beyond the drive's command limit), or None when the status is unknown;
-        ``validity``: ``ok`` and ``reasons`` (one line each: why the metrics do not
-        describe the controller on a physical drive, see :func:`run_validity`), or None
-        when the status is unknown.
-    """
-    if status is None:
-        return {'plant_status': None, 'physical_range': None, 'validity': None}
-    out = int(status['out_of_range_samples'])
-    reasons = run_validity(status)
-    return {'plant_status': dict(status),
-            'physical_range': {'ok': out == 0, 'out_of_range_samples': out,
-                               'limited_commands': int(status['limited_commands'])},
-            'validity': {'ok': not reasons, 'reasons': reasons}}
-
-
-# A realtime run whose watchdog held 0 V for more than this share of its samples evaluates
-# the watchdog, not the controller (a healthy run has none: command_timeout is 50 samples).
-MAX_WATCHDOG_SHARE = 0.01
-
-
-def run_validity(status):
-    """Why a run's metrics do not describe its controller on a physical drive.
-
-    Parameters
-    ----------
-    status : dict
-        The plant's counters keyed by absmc_common.graph.PLANT_STATUS_LABELS.
-
-    Returns
-    -------
-    list of str
-        Empty for a valid run; else one line per reason: samples out of the physical
-        range, the watchdog holding from the start or for more than MAX_WATCHDOG_SHARE of
-        the samples, a status that does not cover the end of the run.
-    """
-    reasons = []
-    samples = max(float(status['samples']), 1.0)
-    if status['out_of_range_samples']:
-        reasons.append(f'{status["out_of_range_samples"]:g} samples out of the physical range')
-    if status.get('watchdog_from_start'):
-        reasons.append('the watchdog held 0 V from the start (no command ever arrived)')
-    elif status['watchdog_samples'] > MAX_WATCHDOG_SHARE * samples:
-        reasons.append(f'the watchdog held 0 V in {status["watchdog_samples"]:g} of '
-                       f'{samples:g} samples (more than {MAX_WATCHDOG_SHARE:.0%})')
-    if not status.get('complete'):
-        reasons.append('the run was cut: the plant status of its end was not recorded')
-    return reasons
-
-
-def plant_status_warnings(document):
-    """One line per plant anomaly of a metrics document (out of range, limited, strays)."""
-    status, physical = document.get('plant_status'), document.get('physical_range')
-    if status is None:
-        return []
-    lines = []
-    if not physical['ok']:
-        lines.append(f'the plant left its physical range in {physical["out_of_range_samples"]}'
-                     ' samples: the results are not those of a physical drive')
-    counts = (('limited_commands', 'commands beyond the command limit (limited)'),
-              ('stray_commands', 'stray commands refused (another publisher)'),
-              ('rejected_commands', 'malformed commands rejected'))
-    for key, text in counts:
-        if status.get(key):
-            lines.append(f'{text}: {status[key]:g}')
-    if status.get('watchdog_from_start'):
-        lines.append('the watchdog held 0 V from the start of the run')
-    elif status.get('watchdog_samples'):
-        lines.append(f'the watchdog held 0 V in {status["watchdog_samples"]:g} samples '
-                     '(commands stopped for longer than command_timeout)')
-    if not status.get('complete'):
-        lines.append('the plant status of the end of the run was not recorded: its counters '
-                     f'cover {status["samples"]:g} samples')
-    return lines
+# What a bag's metrics document reads: the trace's topics and the plant status.
+BAG_METRICS_TOPICS = (tuple(TRACE_REQUIRED_TOPICS) + tuple(TRACE_OPTIONAL_TOPICS)
+                      + (TOPIC_PLANT_STATUS,))
 
 
 def recorded_plant_status(data):
@@ -136,7 +52,7 @@ def controller_uses_observer(controller):
 
 
 def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
-                     uses_observer=None, max_tail=2, experiment=None):
+                     uses_observer=None, max_tail=2, experiment=None, realism=None):
     """The metrics document of a recorded lockstep run.
 
     Parameters
@@ -157,6 +73,8 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
     experiment : dict, optional
         The scenario's experiment section: its disturbance_windows, recovery_tolerance and
         waypoint_holds shape the per_arm metrics, as offline.
+    realism : dict, optional
+        The realism document of the run's plant when it is not ideal.
 
     Returns
     -------
@@ -178,28 +96,30 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         For an unreadable bag, a missing topic, misaligned topics or a window with fewer
         than two samples.
     """
-    data = read_bag(bag_path, tuple(TRACE_REQUIRED_TOPICS) + tuple(TRACE_OPTIONAL_TOPICS)
-                    + (TOPIC_PLANT_STATUS,), required=TRACE_REQUIRED_TOPICS)
+    data = read_bag(bag_path, BAG_METRICS_TOPICS, required=TRACE_REQUIRED_TOPICS)
     trace = read_trace(bag_path, scenario_name, controller, max_tail=max_tail, data=data)
+    return bag_document(data, trace, evaluation_start, scenario_name, uses_observer,
+                        experiment, realism)
+
+
+def bag_document(data, trace, evaluation_start, scenario_name, uses_observer=None,
+                 experiment=None, realism=None):
+    """The metrics document of a bag already read (:func:`metrics_from_bag`'s, and report's).
+
+    Parameters
+    ----------
+    data : absmc_analysis.bag_reader.BagData
+        The bag, read with BAG_METRICS_TOPICS.
+    trace : Trace
+        ``read_trace`` of it.
+    evaluation_start, scenario_name, uses_observer, experiment, realism
+        As :func:`metrics_from_bag`.
+    """
     if uses_observer is None:
-        uses_observer = controller_uses_observer(controller)
+        uses_observer = controller_uses_observer(trace.controller)
     if uses_observer is False:
-        trace.estimated_disturbance = None
-    options = {key: experiment[key] for key in (
-        'disturbance_windows', 'recovery_tolerance', 'waypoint_holds') if key in experiment} \
-        if experiment else {}
-    try:
-        metrics = compute_metrics(trace, evaluation_start, **options)
-    except AnalysisError as error:
-        raise with_warnings(error, data.warnings) from None   # a cut bag explains an error
-    document = {
-        'scenario': scenario_name,
-        'controller': controller,
-        'source': 'bag',
-        'sample_period': sample_period_of(data),
-        'window': metrics['window'],
-        'units': METRIC_UNITS,
-        'per_joint': metrics['per_joint'],
+        trace = dataclasses.replace(trace, estimated_disturbance=None)
+    extra = {
         'samples': int(trace.time.size),
         'bag_warnings': list(data.warnings),
         # Recorded commands the plant rejected (wrong length, non-finite): not evaluated.
@@ -207,21 +127,17 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         # Samples the recording lost mid-run (realtime): the metrics cover the others.
         'samples_lost': data.lost_samples,
     }
-    # The plant's counters (rejected, limited, stray commands; samples out of range).
-    document.update(plant_status_document(recorded_plant_status(data)))
-    if data.lost_samples:
-        validity = document['validity'] or {'ok': False, 'reasons': []}
-        validity['reasons'].append(
-            f'the recording lost {data.lost_samples} samples mid-run: the metrics cover '
-            f'{trace.time.size} of {trace.time.size + data.lost_samples}')
-        validity['ok'] = False
-        document['validity'] = validity
+    lost = ([f'the recording lost {data.lost_samples} samples mid-run: the metrics cover '
+             f'{trace.time.size} of {trace.time.size + data.lost_samples}']
+            if data.lost_samples else [])
+    try:
+        document = metrics_document(trace, evaluation_start, sample_period_of(data),
+                                    scenario_name, 'bag', experiment,
+                                    recorded_plant_status(data), realism, extra, lost)
+    except AnalysisError as error:
+        raise with_warnings(error, data.warnings) from None   # a cut bag explains an error
     if document['plant_status'] is None:
         document['bag_warnings'].append(f'no plant status recorded ({TOPIC_PLANT_STATUS})')
-    # Dual-arm runs whose bag has the end-effector topics: per-arm metrics, as offline.
-    if 'per_arm' in metrics:
-        document['per_arm_units'] = ARM_METRIC_UNITS
-        document['per_arm'] = metrics['per_arm']
     # Which state each applied command came from (1.0 in lockstep; realtime: the loop's
     # real freshness), when the controller's diagnostics were recorded.
     try:
@@ -297,9 +213,7 @@ def _main(argv):
         with warnings.catch_warnings():
             warnings.simplefilter('ignore')     # reported below, once, on one line each
             document = metrics_from_bag(args.bag, start, name, controller,
-                                        experiment=experiment)
-        if realism is not None:
-            document['realism'] = realism
+                                        experiment=experiment, realism=realism)
     except AbsmcError as error:
         print(f'bag_metrics: error: {error}', file=sys.stderr)
         return 2
@@ -316,38 +230,6 @@ def _main(argv):
     if args.out:
         print(f'bag_metrics: wrote {args.out}')
     return invalid_run_code(document, 'bag_metrics')
-
-
-def write_document(document, path):
-    """Write a metrics document as JSON; a partial file is removed (OSError raised)."""
-    import json
-    from pathlib import Path
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        with open(path, 'w', encoding='utf-8') as stream:
-            json.dump(document, stream, indent=2)
-            stream.write('\n')
-    except OSError:
-        path.unlink(missing_ok=True)   # no half-written metrics.json left to be read
-        raise
-
-
-# The exit code of a metrics tool whose document says the run is not valid.
-EXIT_INVALID_RUN = 3
-
-
-def invalid_run_code(document, tool):
-    """0, or EXIT_INVALID_RUN after one line on stderr when the run is not valid."""
-    import sys
-
-    validity = document.get('validity')
-    if validity is None or validity['ok']:
-        return 0
-    print(f'{tool}: error: the run is not valid: ' + '; '.join(validity['reasons'])
-          + ' (validity.ok is false in its metrics)', file=sys.stderr)
-    return EXIT_INVALID_RUN
 
 
 if __name__ == '__main__':

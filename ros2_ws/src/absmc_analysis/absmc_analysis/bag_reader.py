@@ -962,7 +962,7 @@ def _read_trace(path, scenario, controller, max_tail, data, alignment):
     if n == 0:
         raise AnalysisError(f'{TOPIC_JOINT_STATES}: messages name no joints')
     # A realtime recording may have lost samples mid-run (the recorder outrun): aligned by
-    # log time, and the run is marked not valid (bag_metrics.run_validity).
+    # log time, and the run is marked not valid (document.run_validity).
     _, lost = _check_stamps(joints.fields['stamp_ns'], TOPIC_JOINT_STATES,
                             gaps=alignment != 'order')
 

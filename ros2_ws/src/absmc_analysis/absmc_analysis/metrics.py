@@ -105,6 +105,9 @@ class Trace:
         With measured_*: the voltage the drive applied over [t_k, t_k+1] in V (its supply,
         current limit and slew rate may make it differ from the command); NaN for the last
         sample, whose command is never applied.
+    plant_status : dict or None
+        The plant's counters at the end of the run (absmc_common.graph.PLANT_STATUS_LABELS),
+        when known (the offline runner sets them); not saved with the trace.
     """
 
     time: np.ndarray
@@ -130,6 +133,7 @@ class Trace:
     measured_velocity: np.ndarray = None
     measured_current: np.ndarray = None
     applied_voltage: np.ndarray = None
+    plant_status: dict = None
 
     def save(self, path):
         """Write the trace as a compressed .npz file."""

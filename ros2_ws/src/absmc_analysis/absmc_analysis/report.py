@@ -14,8 +14,9 @@ run_experiment.sh write).
 Outputs in DIR (default: ``<run>_report`` next to the run; ``report`` inside a results
 directory):
 
-- ``metrics.json``: the schema of ``absmc_bringup.offline.metrics_document``, computed on
-  the full-rate samples over t >= evaluation start, with ``source`` ``bag`` or ``trace``;
+- ``metrics.json``: built by ``absmc_analysis.document.metrics_document`` (as the offline
+  runner and bag_metrics build theirs), computed on the full-rate samples over
+  t >= evaluation start, with ``source`` ``bag`` or ``trace``;
 - ``report.md`` with the figures (the paper's Figs. 4-6, 8-12 and 14 for the
   corresponding runs): position tracking, tracking error, controller output u, NDO
   estimate against the true disturbance (D2 and D3), every recorded controller signal
@@ -47,8 +48,9 @@ import zlib
 import numpy as np
 
 from absmc_analysis import plots
+from absmc_analysis.document import EXPERIMENT_OPTIONS, metrics_document
 from absmc_analysis.errors import AnalysisError
-from absmc_analysis.metrics import compute_metrics, METRIC_UNITS, Trace
+from absmc_analysis.metrics import Trace
 from absmc_common.cli import interrupted
 from absmc_common.errors import AbsmcError
 from absmc_common.graph import EXPERIMENT_PARAMETERS
@@ -250,9 +252,9 @@ def load_run(path, scenario='', controller=''):
             period = (document or {}).get('sample_period')
         else:
             from absmc_analysis import bag_reader
-            bag = bag_reader.read_bag(
-                data_path, bag_reader.TRACE_REQUIRED_TOPICS + bag_reader.TRACE_OPTIONAL_TOPICS,
-                required=bag_reader.TRACE_REQUIRED_TOPICS)
+            from absmc_analysis.bag_metrics import BAG_METRICS_TOPICS
+            bag = bag_reader.read_bag(data_path, BAG_METRICS_TOPICS,
+                                      required=bag_reader.TRACE_REQUIRED_TOPICS)
             trace = bag_reader.read_trace(data_path, scenario, controller, data=bag)
             period = bag_reader.sample_period_of(bag)
         caught = [str(record.message) for record in records]
@@ -271,7 +273,7 @@ def scenario_settings(name_or_path):
     -------
     dict
         ``name``, ``evaluation_start`` (s), ``disturbance_windows`` (s),
-        ``recovery_tolerance`` (m), ``controller``, ``sample_period`` (s) and
+        ``recovery_tolerance`` (m), ``waypoint_holds``, ``controller``, ``sample_period`` (s) and
         ``observer`` (the validated ndo_observer parameters).
 
     Raises
@@ -291,6 +293,7 @@ def scenario_settings(name_or_path):
         'disturbance_windows': list(experiment.get('disturbance_windows', [])),
         'recovery_tolerance': experiment.get('recovery_tolerance',
                                              _DEFAULTS.get('recovery_tolerance', 1e-3)),
+        'waypoint_holds': experiment.get('waypoint_holds', False),
         'controller': scenario.controller_type,
         'sample_period': scenario.sample_period,
         'observer': scenario.nodes['ndo_observer'],
@@ -309,53 +312,6 @@ def uses_observer(controller):
 
 
 # --- metrics ------------------------------------------------------------------------------
-def metrics_document(trace, evaluation_start, sample_period, scenario_name='', source='trace',
-                     disturbance_windows=(), recovery_tolerance=None):
-    """The metrics.json document of a run, in the schema of offline.metrics_document.
-
-    Parameters
-    ----------
-    trace : Trace
-        Full-rate samples.
-    evaluation_start : float
-        Window start in s.
-    sample_period : float
-        Ts in s.
-    scenario_name, source : str
-        Stored as given.
-    disturbance_windows : sequence of float
-        [start, end, ...] in s, for the per-arm metrics.
-    recovery_tolerance : float, optional
-        In m, for the per-arm metrics.
-
-    Returns
-    -------
-    dict
-        ``scenario``, ``controller``, ``source``, ``sample_period``, ``window``, ``units``,
-        ``per_joint`` and, for Cartesian runs, ``per_arm_units`` and ``per_arm``.
-    """
-    options = {}
-    if disturbance_windows:
-        options['disturbance_windows'] = list(disturbance_windows)
-    if recovery_tolerance is not None and getattr(trace, 'ee_position', None) is not None:
-        options['recovery_tolerance'] = recovery_tolerance
-    metrics = compute_metrics(trace, evaluation_start, **options)
-    document = {
-        'scenario': scenario_name,
-        'controller': trace.controller,
-        'source': source,
-        'sample_period': sample_period,
-        'window': metrics['window'],
-        'units': METRIC_UNITS,
-        'per_joint': metrics['per_joint'],
-    }
-    if 'per_arm' in metrics:
-        from absmc_analysis.metrics import ARM_METRIC_UNITS
-        document['per_arm_units'] = ARM_METRIC_UNITS
-        document['per_arm'] = metrics['per_arm']
-    return document
-
-
 def run_document(run, settings):
     """The metrics document of a run with settings from :func:`resolve_settings`.
 
@@ -373,10 +329,21 @@ def run_document(run, settings):
             and uses_observer(trace.controller) is False):
         observer_used = False
         trace = dataclasses.replace(trace, estimated_disturbance=None)
-    document = metrics_document(trace, settings['evaluation_start'],
-                                settings['sample_period'], settings['name'], run.kind,
-                                settings['disturbance_windows'],
-                                settings['recovery_tolerance'])
+    experiment = {key: settings[key] for key in EXPERIMENT_OPTIONS
+                  if settings.get(key) is not None}
+    stored = run.document or {}
+    if run.kind == 'bag':
+        # as bag_metrics: the same builder, with the bag's own entries and plant status
+        from absmc_analysis.bag_metrics import bag_document
+        document = bag_document(run.bag, trace, settings['evaluation_start'],
+                                settings['name'], observer_used, experiment,
+                                stored.get('realism'))
+    else:
+        # a saved trace has no plant status: the run's own metrics.json has it
+        document = metrics_document(trace, settings['evaluation_start'],
+                                    settings['sample_period'], settings['name'], run.kind,
+                                    experiment, stored.get('plant_status'),
+                                    stored.get('realism'))
     return document, observer_used
 
 
@@ -575,11 +542,13 @@ def resolve_settings(run, found=None, evaluation_start=None):
         'evaluation_start': None,
         'disturbance_windows': [],
         'recovery_tolerance': None,
+        'waypoint_holds': False,
         'sample_period': run.sample_period,
     }
     if found:
         settings.update({key: found[key] for key in (
-            'name', 'evaluation_start', 'disturbance_windows', 'recovery_tolerance')})
+            'name', 'evaluation_start', 'disturbance_windows', 'recovery_tolerance',
+            'waypoint_holds')})
         settings['sample_period'] = settings['sample_period'] or found['sample_period']
     if evaluation_start is not None:
         settings['evaluation_start'] = evaluation_start
@@ -622,6 +591,13 @@ def report(path, out_dir=None, scenario=None, controller=None, evaluation_start=
     jobs = 1 if jobs is None else jobs
     found = scenario_settings(scenario) if scenario else {}
     run = load_run(path, found.get('name', ''), controller or found.get('controller', ''))
+    if not found and (run.document or {}).get('scenario'):
+        # a results directory names its scenario: its experiment options (disturbance
+        # windows, waypoint holds) shape the metrics as they did the run's own document
+        try:
+            found = scenario_settings(run.document['scenario'])
+        except AbsmcError:
+            found = {}      # not a built-in name: the run's own window, default options
     read_done = time.perf_counter()
     settings = resolve_settings(run, found, evaluation_start)
     trace = run.trace

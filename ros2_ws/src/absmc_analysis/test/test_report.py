@@ -144,9 +144,10 @@ def test_report_of_a_trace_equals_compute_metrics(runs, capsys, tmp_path):
     expected = compute_metrics(trace, EVALUATION_START)
     assert document['per_joint'] == expected['per_joint']
     assert document['window'] == expected['window']
-    # The schema of the offline runner's metrics.json, key for key.
-    scenario = Scenario.load(runs['scenario'])
-    reference = offline.metrics_document(trace, scenario, 'offline')
+    # The offline runner's metrics.json, key for key and value for value (the plant status
+    # comes from it: a saved trace has none).
+    with open(runs['absmc'] / 'metrics.json', encoding='utf-8') as stream:
+        reference = json.load(stream)
     assert set(document) == set(reference)
     assert {k: v for k, v in document.items() if k not in ('source', 'scenario')} == \
         {k: v for k, v in reference.items() if k not in ('source', 'scenario')}

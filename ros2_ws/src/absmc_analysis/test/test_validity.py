@@ -1,9 +1,9 @@
-"""The validity of a run from its plant status (bag_metrics.run_validity), ROS-free."""
+"""The validity of a run from its plant status (document.run_validity), ROS-free."""
 
 import pytest
 
-from absmc_analysis.bag_metrics import invalid_run_code, MAX_WATCHDOG_SHARE
-from absmc_analysis.bag_metrics import plant_status_document
+from absmc_analysis.document import invalid_run_code, MAX_WATCHDOG_SHARE
+from absmc_analysis.document import plant_status_document
 from absmc_common.graph import PLANT_STATUS_LABELS
 
 

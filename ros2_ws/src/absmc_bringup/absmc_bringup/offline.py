@@ -31,10 +31,9 @@ import sys
 
 import numpy as np
 
-from absmc_analysis.bag_metrics import invalid_run_code, plant_status_document
-from absmc_analysis.bag_metrics import plant_status_warnings, write_document
-from absmc_analysis.metrics import ARM_METRIC_UNITS, ARM_SIDES, BOX_METRIC_UNITS
-from absmc_analysis.metrics import compute_metrics, format_summary, METRIC_UNITS, Trace
+from absmc_analysis import document as metrics_json
+from absmc_analysis.document import invalid_run_code, plant_status_warnings, write_document
+from absmc_analysis.metrics import ARM_SIDES, format_summary, Trace
 from absmc_bringup.errors import BringupError
 from absmc_bringup.realism import add_realism_arguments
 from absmc_bringup.scenario import close_cores, Scenario
@@ -259,41 +258,17 @@ class _CartesianRecorder:
 
 
 def metrics_document(trace, scenario, source):
-    """The metrics.json document of a run (schema in the README).
+    """The metrics.json document of a run of ``scenario`` (schema in the README).
 
-    Dual-arm runs add ``per_arm`` (end-effector metrics, with ``per_arm_units``) and, with a
-    carried box, ``box`` (with ``box_units``); see docs/experiments.md.
+    Built by absmc_analysis.document.metrics_document, as bag_metrics and report build
+    theirs. Dual-arm runs add ``per_arm`` (end-effector metrics, with ``per_arm_units``)
+    and, with a carried box, ``box`` (with ``box_units``); see docs/experiments.md. A
+    realistic run says how its plant differs from the nominal one (``realism``).
     """
-    experiment = scenario.experiment
-    document = compute_metrics(trace, experiment['evaluation_start'],
-                               disturbance_windows=experiment['disturbance_windows'],
-                               recovery_tolerance=experiment['recovery_tolerance'],
-                               waypoint_holds=experiment['waypoint_holds'])
-    result = {
-        'scenario': scenario.name,
-        'controller': trace.controller,
-        'source': source,
-        'sample_period': scenario.sample_period,
-        'window': document['window'],
-        'units': METRIC_UNITS,
-        'per_joint': document['per_joint'],
-    }
-    if 'per_arm' in document:
-        result['per_arm_units'] = ARM_METRIC_UNITS
-        result['per_arm'] = document['per_arm']
-    if 'box' in document:
-        result['box_units'] = BOX_METRIC_UNITS
-        result['box'] = document['box']
-    # The same keys as bag_metrics: plant_status and physical_range (left out for a trace
-    # loaded from a file, which has no plant status, as report's document of it).
-    status = getattr(trace, 'plant_status', None)
-    if status is not None:
-        result.update(plant_status_document(status))
-    # A realistic run says how its plant differs from the nominal one (an ideal run's
-    # document is unchanged).
-    if not scenario.realism.ideal:
-        result['realism'] = scenario.realism.document()
-    return result
+    return metrics_json.metrics_document(
+        trace, scenario.experiment['evaluation_start'], scenario.sample_period,
+        scenario.name, source, scenario.experiment, trace.plant_status,
+        None if scenario.realism.ideal else scenario.realism.document())
 
 
 def write_results(trace, scenario, out_dir, source='offline'):
