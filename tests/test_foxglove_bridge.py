@@ -14,6 +14,7 @@ import subprocess
 import time
 
 import numpy as np
+import pytest
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 import websockets
@@ -24,6 +25,9 @@ from absmc_bringup import offline
 from absmc_bringup.live_view import Throttle, topic_rates
 from absmc_bringup.scenario import Scenario
 from graph_helpers import subprocess_environment
+
+# Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).
+pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN = ROOT / 'scripts' / 'run_experiment.sh'

@@ -23,6 +23,9 @@ from absmc_common.cdr import ClockDecoder
 from absmc_common.ros_messages import GRAPH_QOS
 from graph_helpers import subprocess_environment
 
+# Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parents[1]
 RUN = ROOT / 'scripts' / 'run_experiment.sh'
 FALLBACK = ROOT / 'scripts' / 'ros2cli_fallback' / 'ros2'

@@ -14,6 +14,9 @@ from absmc_analysis.metrics import Trace
 from absmc_bringup import offline
 from absmc_bringup.scenario import find_scenario, Scenario
 
+# Whole offline runs (minutes): the full tier only (scripts/test.sh --quick leaves it out).
+pytestmark = pytest.mark.slow
+
 
 def write_scenario(directory, base, section=None, duration=None):
     """``base`` (with a realism section, shortened) as directory/<base>.yaml."""

@@ -10,7 +10,8 @@ import re
 
 ROOT = Path(__file__).resolve().parents[1]
 GRAPH_RUNNERS = re.compile(r'run_experiment|graph_helpers|fault_suite')
-SLOW = re.compile(r'^pytestmark = pytest\.mark\.slow$', re.MULTILINE)
+SLOW = re.compile(r'^pytestmark = (pytest\.mark\.slow|\[pytest\.mark\.slow, .*\])$',
+                  re.MULTILINE)
 SMOKE = re.compile(r'^@pytest\.mark\.smoke$', re.MULTILINE)
 
 
