@@ -1,5 +1,5 @@
-# Realistic twin of paper_sim.yaml: the same task, plant, nominal models and gains,
-# on the realistic plant (realism profile realistic: friction with stiction, 48 V
+# Realistic twin of paper_sim.yaml: the same task, plant and nominal models, on the
+# realistic plant (realism profile realistic: friction with stiction, 48 V
 # drives with a current limit, quantised encoders, differenced and filtered velocity,
 # noisy quantised currents, model error drawn from the seed; README, Scenarios).
 # Every section but realism and the description equals paper_sim.yaml
@@ -38,7 +38,9 @@ arm_sim:
 ndo_observer:
   ros__parameters:
     gain_d2: [0.0]
-    gain_d3: [500.0]
+    # gain_d3 and estimate_filter_hz: tuned with ABSMC + NDO (see absmc_controller below)
+    gain_d3: [1604.1492023921346]
+    estimate_filter_hz: [112.57796948240575]
     model: {Kt: [1.0], Mt: [0.0513], B: [0.015], N: [0.3528], R: [0.075], Kb: [0.085],
             L: [0.001], gear_ratio: [1.0]}
 
@@ -52,16 +54,27 @@ absmc_controller:
     controller_type: absmc
     model: {Kt: [1.0], Mt: [0.0513], B: [0.015], N: [0.3528], R: [0.075], Kb: [0.085],
             L: [0.001], gear_ratio: [1.0]}
-    absmc: {k1: [50.0], k2: [50.0], k3: [150.0], mu2: [0.0], xi2: [0.5], delta3: [6.0],
-            xi3: [0.05], adaptive: false}
-    # No NDO: Delta3 = 4500 A/s dominates |D3| = 4/L = 4000 A/s; xi3 = 3 A is the smallest
-    # boundary layer that does not chatter at 1 kHz (limit Delta3*Ts/(2 - k3*Ts) = 2.43 A,
-    # times 1.25). docs/pid_rc_tuning.md.
-    absmc_no_ndo: {k1: [50.0], k2: [50.0], k3: [150.0], mu2: [0.0], xi2: [0.5],
-                   delta3: [4500.0], xi3: [3.0]}
-    smc_sign: {k1: [50.0], k2: [50.0], k3: [150.0], mu2: [0.0], delta3: [4500.0]}
-    # PID: max integral action with Ms <= 2 (scripts/tune_pid_rc.py --stage pid); RC: learning
-    # converges at every frequency (sup |Q(1 - kr z^m Tv)| = 0.88), learns from 2 s on.
-    pid_rc: {kp: [7.15], ki: [626.0], kd: [0.498], period: 6.283185307179586,
-             learning_gain: 1.0, phase_lead: 0, filter_half_width: 80, learning_start: 2.0,
-             learning_ramp: 0.5}
+    # Tuned for the realistic plant (issue 12): every controller by one procedure, budget
+    # and cost (docs/pid_rc_tuning.md, "Tuning under the realistic profile"): the best trial
+    # of `ros2 run absmc_bringup tune docs/tuning/paper_sim_realistic.yaml`, recorded in
+    # docs/tuning/paper_sim_realistic/<controller>.json (tests/test_tune.py checks these
+    # values against it). mu2, xi2 and the repetitive period, Q width and learning start are
+    # not tuned (the period is the task's). The ideal paper_sim.yaml keeps its gains.
+    absmc: {k1: [51.381232432230746], k2: [56.16641808398939], k3: [552.0607396714827], mu2: [0.0],
+            xi2: [0.5], delta3: [3.685522634546787], xi3: [0.11095182038529297], adaptive: true,
+            adaptive_dead_zone: [0.046501367709812794], velocity_filter_hz: [187.4231267237348],
+            current_filter_hz: [62.5173391571243], current_limit: [1.9409318973477068],
+            filter_order: 2}
+    absmc_no_ndo: {k1: [106.5881384685323], k2: [126.00202217021386], k3: [64.38799215718545],
+                   mu2: [0.0], xi2: [0.5], delta3: [8483.187464456874], xi3: [1.7620404193158279],
+                   velocity_filter_hz: [155.61658394308677],
+                   current_filter_hz: [34.261284489699506], current_limit: [1.4595062997977541],
+                   filter_order: 2}
+    smc_sign: {k1: [40.22314199920125], k2: [66.31870289473298], k3: [412.23490159005087],
+               mu2: [0.0], delta3: [3977.002094423184], velocity_filter_hz: [315.8281583268397],
+               current_filter_hz: [51.652468632950665], current_limit: [2.4888156375479773],
+               filter_order: 2}
+    pid_rc: {kp: [38.749031707448566], ki: [17.963536751943852], kd: [1.0809804387096837],
+             derivative_filter_hz: [57.9478292897523], filter_order: 2, period: 6.283185307179586,
+             learning_gain: 0.1799996167136959, phase_lead: 48, filter_half_width: 80,
+             learning_start: 2.0, learning_ramp: 0.5}

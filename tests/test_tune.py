@@ -1,0 +1,126 @@
+"""The tuning tool (absmc_bringup.tune) on a tiny budget, and the gains it froze.
+
+The tiny study: 3 trials of paper_sim_realistic cut to 1 s (window from 0.5 s), one seed.
+"""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from absmc_bringup import tune
+from absmc_bringup.scenario import find_scenario
+from absmc_bringup.sweep_spec import nested_overrides
+from absmc_common.parameters import read_parameter_file
+
+ROOT = Path(__file__).resolve().parents[1]
+TUNING_SPEC = ROOT / 'docs' / 'tuning' / 'paper_sim_realistic.yaml'
+TUNING_RESULT = ROOT / 'docs' / 'tuning' / 'paper_sim_realistic'
+TWIN = ROOT / 'ros2_ws' / 'src' / 'absmc_bringup' / 'scenarios' / 'paper_sim_realistic.yaml'
+
+TINY_SPEC = """
+scenario: paper_sim_realistic
+seeds: [1000]
+trials: 3
+sampler_seed: 5
+startup_trials: 2
+tv_weight: 1.0e-5
+failure_cost: 1.0
+set: {arm_sim.duration: 1.0, experiment.evaluation_start: 0.5}
+controllers:
+  absmc:
+    set: {absmc_controller.absmc.current_limit: 2.2}
+    start: {absmc_controller.absmc.k3: 150.0, ndo_observer.gain_d3: 500.0}
+    space:
+      absmc_controller.absmc.k3: [100.0, 200.0, log]
+      ndo_observer.gain_d3: [300.0, 800.0]
+"""
+
+
+def _tiny(tmp_path, name):
+    spec = tmp_path / 'spec.yaml'
+    spec.write_text(TINY_SPEC)
+    out = tmp_path / name
+    assert tune.main([str(spec), '--out', str(out)]) == 0
+    return json.loads((out / 'absmc.json').read_text())
+
+
+def test_a_tiny_study_runs_writes_its_result_and_repeats_bit_for_bit(tmp_path):
+    first = _tiny(tmp_path, 'a')
+    assert len(first['trials']) == 3
+    assert first['budget'] == {'trials': 3, 'seeds': [1000], 'duration_s': 1.0}
+    # the enqueued start is the first trial; the others stay in the box
+    assert first['trials'][0]['values'] == {'absmc_controller.absmc.k3': 150.0,
+                                            'ndo_observer.gain_d3': 500.0}
+    for trial in first['trials']:
+        assert 100.0 <= trial['values']['absmc_controller.absmc.k3'] <= 200.0
+        assert 300.0 <= trial['values']['ndo_observer.gain_d3'] <= 800.0
+        run, = trial['runs']
+        assert run['error'] is None and run['seed'] == 1000
+        expected = run['metrics']['rms_error'] + 1e-5 * run['metrics']['tv_u_per_s']
+        assert trial['cost'] == pytest.approx(expected, rel=1e-12)
+        assert 0.0 < trial['cost'] < 1.0
+    best = min(first['trials'], key=lambda t: t['cost'])
+    assert first['best']['values'] == best['values']
+    assert first['best']['cost'] == best['cost']
+    second = _tiny(tmp_path, 'b')
+    strip = [{k: v for k, v in t.items() if k != 'cpu_s'} for t in first['trials']]
+    assert strip == [{k: v for k, v in t.items() if k != 'cpu_s'} for t in second['trials']]
+
+
+def test_a_diverging_run_costs_the_failure_cost(tmp_path):
+    spec = tune.TuningSpec({'scenario': 'paper_sim_realistic', 'seeds': [1000], 'trials': 1,
+                            'failure_cost': 2.5,
+                            'set': {'arm_sim.duration': 0.3,
+                                    'experiment.evaluation_start': 0.1},
+                            'controllers': {'pid_rc': {'space': {
+                                'absmc_controller.pid_rc.kp': [1.0, 2.0]}}}}, tmp_path)
+    # a huge gain makes the loop oscillate at the drive's limits: capped, not an error
+    scenario = spec.scenario_for('pid_rc', {'absmc_controller.pid_rc.kp': 1e9}, 1000)
+    cost, metrics, reason = tune.run_cost(scenario, 1e-5, 2.5)
+    assert reason is None
+    assert metrics['rms_error'] + 1e-5 * metrics['tv_u_per_s'] > 2.5
+    assert cost == 2.5
+
+
+@pytest.mark.parametrize('document, message', [
+    ({'scenario': 'paper_sim_realistic', 'seeds': [1], 'trials': 1, 'bogus': 1},
+     "unknown key 'bogus'"),
+    ({'scenario': 'paper_sim_realistic', 'seeds': [], 'trials': 1, 'controllers': {}},
+     'seeds'),
+    ({'scenario': 'paper_sim_realistic', 'seeds': [1], 'trials': 1,
+      'controllers': {'absmc': {'space': {'absmc_controller.absmc.k1': [5.0, 1.0]}}}},
+     'expected low < high'),
+    ({'scenario': 'paper_sim_realistic', 'seeds': [1], 'trials': 1,
+      'controllers': {'absmc': {'space': {'absmc_controller.absmc.k1': [-5.0, 1.0]}}}},
+     "the box's low corner"),
+])
+def test_a_bad_spec_is_one_line(tmp_path, document, message):
+    with pytest.raises(tune.BringupError) as error:
+        tune.TuningSpec(document, tmp_path / 'spec.yaml')
+    assert message in str(error.value) and '\n' not in str(error.value)
+
+
+def _frozen_keys(spec, controller, result):
+    """What the twin must hold for a controller: the best values, the controller's set and
+    the spec's controller and observer keys of set (the filter order); not the task."""
+    flat = {k: v for k, v in spec['set'].items()
+            if k.startswith(('absmc_controller.', 'ndo_observer.'))
+            and not k.endswith('.period')}
+    flat.update(spec['controllers'][controller].get('set') or {})
+    flat.update(result['best']['values'])
+    return nested_overrides(flat, '')
+
+
+@pytest.mark.parametrize('controller', ('absmc', 'absmc_no_ndo', 'smc_sign', 'pid_rc'))
+def test_the_twin_holds_the_recorded_tuning_result(controller):
+    result = json.loads((TUNING_RESULT / f'{controller}.json').read_text())
+    spec = tune.TuningSpec.read(TUNING_SPEC).document
+    assert result['spec'] == spec
+    assert len(result['trials']) == spec['trials']
+    twin = read_parameter_file(TWIN)
+    assert find_scenario('paper_sim_realistic').resolve() == TWIN.resolve() or \
+        read_parameter_file(find_scenario('paper_sim_realistic')) == twin
+    for section, values in _frozen_keys(spec, controller, result).items():
+        for name, value in values.items():
+            assert twin[section][name] == value, f'{section}.{name}'
