@@ -294,13 +294,14 @@ fi
 
 if [ "$record" = 1 ]; then
   # Everything is published; let the recorder write what is still queued, then close it.
-  recorder_pid=${pids[recorder]}
+  # Empty when a recorder on the control host exited early (--hosts, realtime: reported).
+  recorder_pid=${pids[recorder]:-}
   unset 'pids[recorder]'
   # Across hosts the recorder can still be a few samples behind on the other host's topics,
   # and a publisher that stops drops what it has not delivered yet (1997 of 2000 /reference).
   [ -z "$hosts" ] || sleep 1
   stop_all
-  pids[recorder]=$recorder_pid
+  [ -z "$recorder_pid" ] || pids[recorder]=$recorder_pid
   sleep 1
   stop_all
 fi
