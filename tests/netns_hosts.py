@@ -180,11 +180,17 @@ class TwoHosts:
 
 
 def leftovers():
-    """Namespaces and links this module made that still exist (names), for a clean check."""
+    """Namespaces and links this process made that still exist (names), for a clean check.
+
+    Links are looked for in the root namespace (where one would be if a namespace's
+    deletion had failed to take it along); other processes' namespaces are not counted.
+    """
+    own = f'absmc-{os.getpid()}-'
     namespaces = [line.split()[0] for line in _ip('netns', 'list').stdout.splitlines()
-                  if line.startswith('absmc-')]
+                  if line.startswith(own)]
+    prefix = f'ab{os.getpid() % 100000}'
     links = [line.split()[0].split('@')[0] for line in _ip('-br', 'link').stdout.splitlines()
-             if line.startswith('ab') and line.split()[0][2:3].isdigit()]
+             if line.startswith(prefix)]
     return namespaces + links
 
 
