@@ -113,15 +113,25 @@ def test_recorded_run_equals_the_offline_runner(paper_sim_run):
                                rtol=0, atol=1e-9)
 
 
+def _close(value, expected, rtol):
+    """Equal, numbers to a relative rtol (nested dicts and lists)."""
+    if isinstance(expected, dict):
+        return (isinstance(value, dict) and set(value) == set(expected)
+                and all(_close(value[k], v, rtol) for k, v in expected.items()))
+    if isinstance(expected, list):
+        return (isinstance(value, list) and len(value) == len(expected)
+                and all(_close(a, b, rtol) for a, b in zip(value, expected)))
+    if isinstance(expected, float) and isinstance(value, (int, float)):
+        return value == pytest.approx(expected, rel=rtol, abs=1e-12, nan_ok=True)
+    return value == expected
+
+
 def _documents_agree(document, reference, rtol):
     """Every entry of the reference document but its source, in document, equal to rtol."""
     for key, value in reference.items():
         if key != 'source':
             assert key in document, key
-            if rtol == 0:
-                assert document[key] == value, key
-            else:
-                assert document[key] == pytest.approx(value, rel=rtol, abs=1e-12), key
+            assert _close(document[key], value, rtol), (key, document[key], value)
 
 
 @pytest.mark.smoke
