@@ -41,7 +41,8 @@ RELEASED = 'watchdog released'
 REALTIME_SAMPLES = 4000  # a 4 s realtime run: faults at sample 1000 or later
 
 _REASON = unavailable()
-pytestmark = pytest.mark.skipif(_REASON is not None, reason=f'no network namespaces: {_REASON}')
+_SKIP = pytest.mark.skipif(_REASON is not None, reason=f'no network namespaces: {_REASON}')
+pytestmark = [pytest.mark.slow, _SKIP]
 
 
 @pytest.fixture
