@@ -157,6 +157,32 @@ def _commander(period_ns, command, stamped=True):
     return make
 
 
+def _late_commander(period_ns, silent_until):
+    """A controller that answers sample 0, then nothing before sample silent_until, then all."""
+
+    def make(context, arm):
+        import rclpy
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
+
+        from absmc_common import graph
+        from absmc_common.cdr import CommandEncoder, JointStateDecoder
+        from absmc_common.ros_messages import GRAPH_QOS
+
+        node = rclpy.create_node(graph.NODE_CONTROLLER, context=context)
+        publisher = node.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS, GRAPH_QOS)
+        encoder, decoder = CommandEncoder(1), JointStateDecoder()
+
+        def answer(raw):
+            k = round(decoder.decode(raw).stamp_ns / period_ns)
+            if k == 0 or k >= silent_until:
+                publisher.publish(encoder.encode(k, [0.5]))
+        node.create_subscription(JointState, graph.TOPIC_JOINT_STATES, answer, GRAPH_QOS,
+                                 raw=True)
+        return [node]
+    return make
+
+
 def _plant_only(tmp_path, arm_overrides, extra):
     """A realtime run of arm_sim alone with ``extra`` nodes; (status, arm, code)."""
     import rclpy
@@ -189,6 +215,21 @@ def _plant_only(tmp_path, arm_overrides, extra):
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def test_a_late_second_command_is_not_a_watchdog_from_the_start(tmp_path):
+    # As found across two hosts under load: the controller's second command came later than
+    # command_timeout; the run was then reported as 'the watchdog held 0 V from the start
+    # (no command ever arrived)' although commands followed
+    from absmc_analysis.document import run_validity
+
+    status, arm, code = _plant_only(tmp_path, {'duration': 0.6, 'command_timeout': 0.05},
+                                    _late_commander(1_000_000, 200))
+    assert code == 0
+    final = status.messages[-1]
+    assert final['watchdog_samples'] >= 50       # it held, and counts it
+    assert final['watchdog_from_start'] == 0.0   # but not for good
+    assert not any('from the start' in reason for reason in run_validity(final))
 
 
 def test_huge_realtime_command_is_clamped_to_the_supply(tmp_path):

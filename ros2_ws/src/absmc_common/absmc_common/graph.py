@@ -83,7 +83,9 @@ TOPIC_EE_REFERENCE = '/end_effector/reference'
 # out_of_range_samples: samples whose state left the plant's physical range (non-finite,
 # |current| above the current bound, a joint beyond its position limits);
 # watchdog_from_start: 1 when the realtime watchdog held 0 V from the first tick on, before
-# any command after sample 0's arrived; complete: 1 in the message sent at the end of a run.
+# any command after sample 0's arrived, and no command came after (a late second command
+# clears it; its held samples count in watchdog_samples); complete: 1 in the message sent at
+# the end of a run.
 TOPIC_PLANT_STATUS = '/arm_sim/status'
 PLANT_STATUS_LABELS = ('samples', 'rejected_commands', 'limited_commands', 'stray_commands',
                        'watchdog_samples', 'out_of_range_samples', 'watchdog_from_start',

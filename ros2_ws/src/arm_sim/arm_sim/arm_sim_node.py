@@ -418,6 +418,9 @@ class ArmSimNode(Node):
         if self._latest is not None and now - self._latest_ns <= self._command_timeout_ns:
             if self._watchdog_active:
                 self._watchdog_active = False
+                # commands came after all (a late second command under load): the held
+                # samples still count in watchdog_samples, but it did not hold for good
+                self._watchdog_from_start = False
                 self.get_logger().info('commands are back; watchdog released')
             command = self._latest
             self._in_time_count += self._answered
