@@ -23,5 +23,15 @@ setup(
         'console_scripts': [
             'controller_node = absmc_controller.controller_node:main',
         ],
+        # The built-in controllers, registered as any plugin is (absmc_controller.registry);
+        # this order is the order of CONTROLLER_TYPES.
+        'absmc_controller.controllers': [
+            'absmc = absmc_controller.builtin:Absmc',
+            'absmc_no_ndo = absmc_controller.builtin:AbsmcNoNdo',
+            'smc_sign = absmc_controller.builtin:SmcSign',
+            'pid_rc = absmc_controller.pid_repetitive:PidRepetitive',
+            'super_twisting = absmc_controller.super_twisting:SuperTwistingSmc',
+            'adrc = absmc_controller.adrc:Adrc',
+        ],
     },
 )

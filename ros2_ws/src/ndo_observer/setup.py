@@ -23,5 +23,9 @@ setup(
         'console_scripts': [
             'ndo_node = ndo_observer.ndo_node:main',
         ],
+        # The built-in observer, registered as any plugin is (ndo_observer.registry).
+        'ndo_observer.observers': [
+            'ndo = ndo_observer.observer:NonlinearDisturbanceObserver',
+        ],
     },
 )

@@ -34,6 +34,7 @@ import numpy as np
 
 from absmc_common.errors import AbsmcError
 from absmc_common.estimators import LowPass
+from absmc_common.parameters import Param
 from absmc_controller.errors import ControllerError
 
 
@@ -160,6 +161,49 @@ class PidRepetitive:
     """
 
     DIAGNOSTIC_LABELS = ('error', 'repetitive_signal', 'integral')
+    uses_observer = False
+    PLUGIN_ORDER = 3
+    # The controller node's pid_rc.* parameters (absmc_controller.registry). The defaults'
+    # repetitive shape: absmc_controller.controllers and docs/pid_rc_tuning.md.
+    PARAMETERS = (
+        Param('kp', [10.0], 'proportional gain, per joint', 'V/rad', low=0.0),
+        Param('ki', [20.0], 'integral gain, per joint', 'V/(rad*s)', low=0.0),
+        Param('kd', [0.2], 'derivative gain on measured velocity, per joint', 'V*s/rad',
+              low=0.0),
+        Param('derivative_filter_hz', [0.0],
+              'corner of the low-pass on the measured velocity of the derivative term; 0: '
+              'unfiltered, per joint', 'Hz', low=0.0),
+        Param('filter_order', 1, 'order of that filter (critically damped)', '', low=1,
+              high=2),
+        Param('period', 6.283185307179586,
+              'repetitive period T (the reference period); 0 disables repetitive control',
+              's', low=0.0),
+        Param('learning_gain', 1.0, 'repetitive learning gain kr, < 2; 0 disables '
+              'repetitive control', '', low=0.0, high=2.0),
+        Param('phase_lead', 26, 'repetitive phase lead m', 'samples', low=0),
+        Param('filter_half_width', 20, 'Q filter half width (taps = 2*w + 1)', 'samples',
+              low=0),
+        Param('learning_start', 0.0,
+              'time after start from which the repetitive memory learns the error (the '
+              'start transient is not learned); 0 learns from the first sample', 's',
+              low=0.0),
+        Param('learning_ramp', 0.0,
+              'raised-cosine fade-in of the learned error after learning_start; 0 is a step',
+              's', low=0.0),
+    )
+
+    @classmethod
+    def from_parameters(cls, settings):
+        """Build from the controller node's ``pid_rc.*`` (absmc_controller.registry)."""
+        return cls(
+            settings.per_joint('kp'), settings.per_joint('ki'), settings.per_joint('kd'),
+            settings.sample_period, period=settings['period'],
+            learning_gain=settings['learning_gain'], phase_lead=settings['phase_lead'],
+            filter_half_width=settings['filter_half_width'],
+            joint_count=settings.joint_count, learning_start=settings['learning_start'],
+            learning_ramp=settings['learning_ramp'],
+            derivative_filter_hz=settings.per_joint('derivative_filter_hz'),
+            filter_order=settings['filter_order'])
 
     def __init__(self, kp, ki, kd, sample_period, period=0.0, learning_gain=0.0,
                  phase_lead=0, filter_half_width=20, joint_count=1, learning_start=0.0,

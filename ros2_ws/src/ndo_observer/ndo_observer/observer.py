@@ -22,11 +22,13 @@ import numpy as np
 
 from absmc_common.errors import AbsmcError
 from absmc_common.estimators import LowPass
-from absmc_common.motor_model import motor_parameters, MotorJointModel
-from absmc_common.parameters import Param, per_joint
+from absmc_common.motor_model import motor_parameters
+from absmc_common.parameters import Param
 from ndo_observer.errors import NdoError
+from ndo_observer.registry import ObserverSettings, parameter_prefix, REGISTRY
 
-PARAMETERS = [
+# The NDO's own parameters: top-level names of the observer node (PARAMETER_PREFIX = '').
+NDO_PARAMETERS = (
     Param('gain_d2', [200.0], 'observer gain l2 of channel 2 (x2 = joint velocity), per joint',
           '1/s', low=0.0),
     Param('gain_d3', [500.0], 'observer gain l3 of channel 3 (x3 = motor current), per joint',
@@ -38,7 +40,7 @@ PARAMETERS = [
     Param('estimate_filter_hz', [0.0], 'corner of the low-pass on the estimate D_hat (both '
           'channels); 0: unfiltered, per joint', 'Hz', low=0.0),
     Param('filter_order', 1, 'order of those filters (critically damped)', '', low=1, high=2),
-] + motor_parameters('model')
+)
 
 
 class NonlinearDisturbanceObserver:
@@ -59,6 +61,9 @@ class NonlinearDisturbanceObserver:
     filter_order : {1, 2}
         Order of those filters (absmc_common.estimators).
     """
+
+    PARAMETERS = NDO_PARAMETERS
+    PARAMETER_PREFIX = ''
 
     def __init__(self, model, gain_d2, gain_d3, sample_period, velocity_filter_hz=0.0,
                  current_filter_hz=0.0, estimate_filter_hz=0.0, filter_order=1):
@@ -88,6 +93,18 @@ class NonlinearDisturbanceObserver:
         except AbsmcError as error:
             raise NdoError(f'observer filters: {error}') from None
         self._filtered = None
+
+    @classmethod
+    def from_parameters(cls, settings):
+        """The NDO of the observer node's parameters (ndo_observer.registry)."""
+        model = settings.model()
+        filters = {key: settings.per_joint(key, [0.0])
+                   for key in ('velocity_filter_hz', 'current_filter_hz', 'estimate_filter_hz')}
+        # Defaults: the observer settings recorded with a run that predates the filters lack
+        # them.
+        return cls(model, settings.per_joint('gain_d2'), settings.per_joint('gain_d3'),
+                   settings.sample_period, filter_order=settings.get('filter_order', 1),
+                   **filters)
 
     @property
     def initialized(self):
@@ -176,12 +193,15 @@ class NonlinearDisturbanceObserver:
 
 
 def build_observer(values, joint_count):
-    """The NDO described by validated ndo_observer parameters (see PARAMETERS)."""
-    model = MotorJointModel.from_parameters(values, 'model', joint_count)
-    filters = {key: per_joint(values.get(key, [0.0]), key, joint_count)
-               for key in ('velocity_filter_hz', 'current_filter_hz', 'estimate_filter_hz')}
-    # .get: the observer settings recorded with a run that predates the filters lack them.
-    return NonlinearDisturbanceObserver(
-        model, per_joint(values['gain_d2'], 'gain_d2', joint_count),
-        per_joint(values['gain_d3'], 'gain_d3', joint_count), values['sample_period'],
-        filter_order=values.get('filter_order', 1), **filters)
+    """The observer described by validated ndo_observer parameters (see PARAMETERS)."""
+    # .get: the observer settings recorded with a run that predates the plugins lack it.
+    name = values.get('observer_type', 'ndo')
+    plugin = REGISTRY.get(name)
+    return plugin.from_parameters(
+        ObserverSettings(name, parameter_prefix(name, plugin), values, joint_count))
+
+
+# Every registered observer's parameters, the model, and the choice among them.
+PARAMETERS = (REGISTRY.parameters(parameter_prefix) + motor_parameters('model')
+              + [Param('observer_type', 'ndo', 'which observer runs',
+                       choices=REGISTRY.names())])
