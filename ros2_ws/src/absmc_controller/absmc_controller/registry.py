@@ -83,5 +83,10 @@ def _labels_and_flags(plugin):
     return None
 
 
-REGISTRY = PluginRegistry(GROUP, 'controller', ('from_parameters', 'step', 'reset'),
+def controller_registry():
+    """A new registry of the group, read from the installed entry points when first used."""
+    return PluginRegistry(GROUP, 'controller', ('from_parameters', 'step', 'reset'),
                           ControllerError, 'absmc_controller', _labels_and_flags)
+
+
+REGISTRY = controller_registry()

@@ -18,7 +18,7 @@ the observer node's ``observer_type``. It estimates the disturbances D2 (rad/s^2
 ``estimate(dq, i)``
     the current D_hat (2, n) of the sample last given to reset() or update().
 ``initialized``
-    whether reset() has been called.
+    whether reset() has been called (a property, or a class attribute the instance sets).
 """
 
 from dataclasses import dataclass
@@ -84,5 +84,10 @@ def _checks(plugin):
     return None
 
 
-REGISTRY = PluginRegistry(GROUP, 'observer', ('from_parameters', 'reset', 'update', 'estimate'),
+def observer_registry():
+    """A new registry of the group, read from the installed entry points when first used."""
+    return PluginRegistry(GROUP, 'observer', ('from_parameters', 'reset', 'update', 'estimate'),
                           NdoError, 'ndo_observer', _checks)
+
+
+REGISTRY = observer_registry()
