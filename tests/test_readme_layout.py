@@ -108,6 +108,15 @@ def test_the_layout_has_an_entry_for_every_package_and_the_main_folders():
     assert 'env.sh' in named(entries['scripts/'])
 
 
+def test_the_documentation_map_links_every_doc():
+    text = (ROOT / 'README.md').read_text()
+    section = re.search(r'^## Documentation\n(.*?)(?=^## |\Z)', text, re.MULTILINE | re.DOTALL)
+    assert section, 'README.md has no "## Documentation" section'
+    linked = set(re.findall(r'\]\((docs/[\w.-]+\.md)\)', section.group(1)))
+    docs = {path.relative_to(ROOT).as_posix() for path in (ROOT / 'docs').glob('*.md')}
+    assert sorted(docs - linked) == [], "docs/*.md not in README's Documentation map"
+
+
 def test_the_checks_find_a_planted_omission_and_a_stale_name(tmp_path):
     module_folder = tmp_path / 'ros2_ws' / 'src' / 'pkg_a' / 'pkg_a'
     module_folder.mkdir(parents=True)
