@@ -6,7 +6,8 @@ that starts with its folder and the more indented lines after it. Every file or 
 in an entry (``plant.py``, ``env.sh``, ``faults/``) must exist under that entry's folder (a
 package's ``.py`` names under ``ros2_ws/src/<pkg>/<pkg>/``, its folders under
 ``ros2_ws/src/<pkg>/``), and every package, every package module but ``__init__.py``, every
-``docs/*.md`` and every file or folder of ``scripts/`` must be named in its entry.
+``docs/*.md`` and every file or folder of ``scripts/`` must be named in its entry. The
+Documentation section links every ``docs/*.md``.
 """
 
 from pathlib import Path
