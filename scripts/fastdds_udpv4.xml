@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Fast DDS profile for a graph across hosts (scripts/hosts.sh, README "Two machines"):
+<!-- Fast DDS profile for a graph across hosts (scripts/hosts.sh, docs/two_machines.md):
      UDPv4 as the only transport (no shared memory), socket buffers of 4 MiB (capped by the
      kernel at net.core.rmem_max and wmem_max). -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">

@@ -8,7 +8,7 @@
 #   hosts_environment       the DDS settings a graph across hosts needs
 #   hosts_remote NODE       true when NODE runs on another host than the plant
 # A namespace is one `ip netns list` shows (made by tests/netns_hosts.py or by hand, see the
-# README's "Two machines"); between real machines run each host's part by hand (README).
+# docs/two_machines.md); between real machines run each host's part by hand (same page).
 
 declare -A host_of=()
 host_exec=()

@@ -15,7 +15,7 @@
 # --hosts runs arm_sim, the control nodes and the recorder in those network namespaces
 # (scripts/hosts.sh; DDS over UDPv4, discovery range SUBNET); in realtime mode a node on
 # another host than the plant that exits early is reported and the plant's watchdog holds.
-# --realism and --seed replace the scenario's realism profile and seed (README, Scenarios).
+# --realism and --seed replace the scenario's realism profile and seed (docs/scenarios.md).
 # Results: DIR/bag (rosbag2, MCAP), DIR/metrics.json, DIR/params.yaml, DIR/logs/*.log.
 # Exit: 0 done; 1 a node or step failed; 2 bad input; 3 a run that is not valid (metrics
 # written, validity.ok false: out of physical range, watchdog held, cut); 130 interrupted.
@@ -223,7 +223,7 @@ echo "run_experiment: $(value scenario) with $(value controller), $(value mode),
 echo "run_experiment: results in $out"
 
 if [ "$live" = 1 ]; then
-  # --live: the Foxglove bridge (README, Watch it live) on this host, without the scenario's
+  # --live: the Foxglove bridge (docs/live_view.md) on this host, without the scenario's
   # parameters; port RUN_EXPERIMENT_LIVE_PORT (default 8765).
   (trap - INT QUIT; exec "${supervise[@]}" ros2 run absmc_bringup foxglove_bridge --ros-args \
     -p "port:=${RUN_EXPERIMENT_LIVE_PORT:-8765}") > "$out/logs/foxglove_bridge.log" 2>&1 &

@@ -4,7 +4,7 @@ Each node keeps its name, parameters and topics, so the graph is the same; what 
 the process layout: messages between co-located nodes still go through DDS, but Fast DDS
 hands them over in the publishing thread (intra-process), so no process has to be woken up
 and scheduled per message, which is what limits five Python processes at 1 kHz on two cores
-(see the README's benchmark), and the nodes on sim time share one /clock subscription
+(see docs/benchmarks.md), and the nodes on sim time share one /clock subscription
 (absmc_common.sim_time). The recorder can join them (``recorder`` in ``--nodes``), as
 rosbag2's recorder component does, and then records without any inter-process traffic::
 

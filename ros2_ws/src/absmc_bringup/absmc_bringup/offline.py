@@ -258,7 +258,7 @@ class _CartesianRecorder:
 
 
 def metrics_document(trace, scenario, source):
-    """The metrics.json document of a run of ``scenario`` (schema in the README).
+    """The metrics.json document of a run of ``scenario`` (schema in docs/analysis.md).
 
     Built by absmc_analysis.document.metrics_document, as bag_metrics and report build
     theirs. Dual-arm runs add ``per_arm`` (end-effector metrics, with ``per_arm_units``)

@@ -1,7 +1,7 @@
 # Realistic twin of paper_sim.yaml: the same task, plant and nominal models, on the
 # realistic plant (realism profile realistic: friction with stiction, 48 V
 # drives with a current limit, quantised encoders, differenced and filtered velocity,
-# noisy quantised currents, model error drawn from the seed; README, Scenarios).
+# noisy quantised currents, model error drawn from the seed; docs/scenarios.md).
 # Every section but realism and the description equals paper_sim.yaml
 # (tests/test_realism_twins.py); only observer and controller gains may be retuned.
 # Run another seed with --seed N.
