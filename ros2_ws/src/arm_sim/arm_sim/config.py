@@ -90,6 +90,9 @@ PARAMETERS = (
               'joint; 0: none', 'V/s', low=0.0),
         Param('drive.command_delay', 0, 'the drive applies the command of this many samples '
               'ago', 'samples', low=0, high=1000),
+        Param('drive.command_jitter', 0, 'largest extra delay of a command, drawn uniformly '
+              'per command from the seed (the drive applies the newest arrived); 0: none',
+              'samples', low=0, high=1000),
         Param('sensor.encoder_counts', [0.0], 'encoder counts per MOTOR revolution, per '
               'joint: joint-side resolution 2*pi/(counts*motor.gear_ratio); 0: exact '
               'position', 'counts', low=0.0),
@@ -169,7 +172,8 @@ def power_stage(values, model, joint_count, period):
                        model.inductance, period,
                        *(per_joint(values[key], key, n) for key in (
                            'drive.supply_voltage', 'drive.peak_current', 'drive.slew_rate')),
-                       values['drive.command_delay'])
+                       values['drive.command_delay'], values['drive.command_jitter'],
+                       values['seed'])
     return None if stage.ideal else stage
 
 

@@ -2,7 +2,11 @@
 
 What a drive applies to the motor for the command it received, per joint, in this order:
 
-1. command delay: the command of d samples ago (zeros before the first d commands);
+1. command delay: the command of d samples ago (zeros before the first d commands); with
+   jitter J, each command takes d + j samples to arrive, j drawn uniformly from 0..J per
+   command from a seeded stream (as a network would delay it), and the drive applies the
+   newest command that has arrived (a command overtaken by a newer one is never applied;
+   the last one is held while none arrives), deterministic for a seed;
 2. slew limit: at most slew_rate*Ts away from the voltage applied over the last sample;
 3. supply saturation: clamped to +-supply_voltage;
 4. current limit by voltage foldback: clamped to the band that keeps the motor current
@@ -29,6 +33,10 @@ import numpy as np
 
 from arm_sim.errors import ArmSimError
 
+# spawn_key of the jitter's stream of the run's seed (ASCII 'JITT'): apart from the sensors'
+# and the model error's streams.
+JITTER_STREAM = 0x4A495454
+
 
 class PowerStage:
     """Per-joint drive limits; every element off (0) is the ideal drive.
@@ -47,6 +55,11 @@ class PowerStage:
         V/s; 0: no slew limit.
     command_delay : int
         Samples (>= 0).
+    command_jitter : int
+        Largest extra delay in samples (>= 0), drawn per command.
+    seed : int
+        The run's seed; the jitter draws from ``SeedSequence(seed,
+        spawn_key=(JITTER_STREAM,))``, a stream no other element uses.
 
     Attributes
     ----------
@@ -55,7 +68,8 @@ class PowerStage:
     """
 
     def __init__(self, resistance, back_emf, inductance, period, supply_voltage=0.0,
-                 peak_current=0.0, slew_rate=0.0, command_delay=0):
+                 peak_current=0.0, slew_rate=0.0, command_delay=0, command_jitter=0,
+                 seed=0):
         r = np.asarray(resistance, dtype=float)
         n = r.size
         arrays = {}
@@ -73,7 +87,17 @@ class PowerStage:
         self.supply = arrays['drive.supply_voltage']
         self.peak = arrays['drive.peak_current']
         self.slew_step = arrays['drive.slew_rate'] * float(period)
+        if int(command_jitter) != command_jitter or command_jitter < 0:
+            raise ArmSimError(f'drive.command_jitter: expected an integer >= 0 samples, got '
+                              f'{command_jitter!r}')
         self.delay = int(command_delay)
+        self.jitter = int(command_jitter)
+        self._rng = np.random.default_rng(
+            np.random.SeedSequence(int(seed), spawn_key=(JITTER_STREAM,)))
+        # jitter: (arrival sample, issue sample, command) in flight; the one applied
+        self._in_flight = []
+        self._issued = 0
+        self._held = (-1, np.zeros(n))
         self._supply_on = bool(np.any(self.supply > 0.0))
         self._supply = np.where(self.supply > 0.0, self.supply, np.inf).tolist()
         self._peak_on = bool(np.any(self.peak > 0.0))
@@ -92,7 +116,22 @@ class PowerStage:
     @property
     def ideal(self):
         """True when every element is off: apply() returns its command unchanged."""
-        return not (self._supply_on or self._peak_on or self._slew_on or self.delay)
+        return not (self._supply_on or self._peak_on or self._slew_on or self.delay
+                    or self.jitter)
+
+    def _arrived(self, command):
+        """The newest command arrived by this sample (jitter), V (n,)."""
+        k = self._issued
+        self._issued += 1
+        arrival = k + self.delay + int(self._rng.integers(0, self.jitter + 1))
+        self._in_flight.append((arrival, k, np.array(command, dtype=float)))
+        arrived = [entry for entry in self._in_flight if entry[0] <= k]
+        if arrived:
+            newest = max(arrived, key=lambda entry: entry[1])
+            if newest[1] > self._held[0]:
+                self._held = (newest[1], newest[2])
+            self._in_flight = [entry for entry in self._in_flight if entry[0] > k]
+        return self._held[1]
 
     def foldback_band(self, velocity, current, voltage_disturbance=0.0):
         """(lower, upper) voltages (n,) that keep |i| <= peak_current over the sample, V.
@@ -123,7 +162,9 @@ class PowerStage:
             True d3 (V) at the sample's start (None: 0).
         """
         u = command
-        if self.delay:
+        if self.jitter:
+            u = self._arrived(command)
+        elif self.delay:
             self._queue.append(np.array(command, dtype=float))
             u = self._queue.popleft()
         # Per joint on floats (numpy's per-call cost exceeds the arithmetic for few joints).

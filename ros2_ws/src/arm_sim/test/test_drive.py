@@ -8,7 +8,7 @@ import pytest
 from absmc_common.motor_model import TABLE_I
 from absmc_common.parameters import validate
 from arm_sim.config import build_plant, PARAMETERS
-from arm_sim.drive import PowerStage
+from arm_sim.drive import JITTER_STREAM, PowerStage
 from arm_sim.errors import ArmSimError
 
 R, KB, L = TABLE_I['R'], TABLE_I['Kb'], TABLE_I['L']
@@ -60,11 +60,47 @@ def test_slew_and_delay():
     assert out == [0.0, 0.0, 1.0, 2.0, 3.0, 4.0]
 
 
+def test_jitter_applies_the_newest_arrived_command_and_repeats_for_a_seed():
+    # command k (value k) arrives at k + 1 + j_k, j_k uniform in 0..3 from the seed's
+    # jitter stream: by hand from the same draws
+    delay, jitter, seed, samples = 1, 3, 7, 200
+    draws = np.random.default_rng(np.random.SeedSequence(
+        seed, spawn_key=(JITTER_STREAM,))).integers(0, jitter + 1, size=samples)
+    expected, held = [], (-1, 0.0)
+    for k in range(samples):
+        arrived = [i for i in range(k + 1) if i + delay + draws[i] <= k]
+        if arrived and max(arrived) > held[0]:
+            held = (max(arrived), float(max(arrived)))
+        expected.append(held[1])
+
+    def applied(seed):
+        power = stage(command_delay=delay, command_jitter=jitter, seed=seed)
+        assert not power.ideal
+        return [power.apply(np.array([float(k)]), np.zeros(1), np.zeros(1))[0]
+                for k in range(samples)]
+    out = applied(seed)
+    assert out == expected
+    assert out == applied(seed) and out != applied(seed + 1)
+    # never older than the last applied, at most delay + jitter samples old
+    assert all(b >= a for a, b in zip(out, out[1:]))
+    assert all(k - v <= delay + jitter for k, v in enumerate(out) if k >= delay + jitter)
+
+
+def test_no_jitter_is_the_fixed_delay():
+    plain, jittered = stage(command_delay=2), stage(command_delay=2, command_jitter=0, seed=9)
+    for k in range(10):
+        u = np.array([float(k)])
+        assert plain.apply(u, np.zeros(1), np.zeros(1)).tolist() == \
+            jittered.apply(u, np.zeros(1), np.zeros(1)).tolist()
+
+
 def test_bad_values_refused():
     with pytest.raises(ArmSimError, match='drive.supply_voltage'):
         stage(supply_voltage=-1.0)
     with pytest.raises(ArmSimError, match='drive.command_delay'):
         stage(command_delay=1.5)
+    with pytest.raises(ArmSimError, match='drive.command_jitter'):
+        stage(command_jitter=-1)
 
 
 def paper_plant(**overrides):

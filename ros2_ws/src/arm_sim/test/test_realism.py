@@ -18,6 +18,7 @@ PERIOD_NS = 1_000_000
 OFF = {'friction.coulomb': [0.0], 'friction.breakaway': [0.0],
        'friction.stribeck_velocity': [0.0], 'drive.supply_voltage': [0.0],
        'drive.peak_current': [0.0], 'drive.slew_rate': [0.0], 'drive.command_delay': 0,
+       'drive.command_jitter': 0,
        'sensor.encoder_counts': [0.0], 'sensor.velocity_source': 'true',
        'sensor.velocity_filter_hz': 0.0, 'sensor.current_noise': [0.0],
        'sensor.current_full_scale': [0.0], 'sensor.current_adc_bits': 0, 'sensor.delay': 0,
