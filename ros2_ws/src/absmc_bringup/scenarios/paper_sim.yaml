@@ -53,3 +53,11 @@ absmc_controller:
     pid_rc: {kp: [7.15], ki: [626.0], kd: [0.498], period: 6.283185307179586,
              learning_gain: 1.0, phase_lead: 0, filter_half_width: 80, learning_start: 2.0,
              learning_ramp: 0.5}
+    # Super-twisting on s3, no NDO: |rho'| <= Lr = 5000 A/s^2 (|D3'| = 4000 A/s^2 + 25 %),
+    # sta_k2 = 2 Lr, sta_k1 = 3.5 sqrt(Lr) >= sqrt(12 Lr) (Levant). docs/control_law.md sec. 4.
+    super_twisting: {k1: [50.0], k2: [50.0], k3: [150.0], sta_k1: [247.5], sta_k2: [10000.0]}
+    # ADRC: wc = 50 rad/s (as k1, k2), wo = 6 wc, wi = 1/(2 Ts); i_ref within 2 A, the
+    # realistic drive's 2.5 A peak less 20 % (binds in the start transient only, where the
+    # ideal plant needs no more either). docs/control_law.md sec. 4.
+    adrc: {controller_bandwidth: [50.0], observer_bandwidth: [300.0],
+           current_bandwidth: [500.0], b0: [0.0], current_limit: [2.0]}

@@ -12,9 +12,11 @@ has its error poles at -wo (three), so z3 follows a step in F as
 
     i_ref = (wc^2*(yd - z1) + 2*wc*(yd' - z2) + yd'' - z3)/b0
 
-and an inner current loop (pole at -wi, the electrical drift cancelled)::
+i_ref bounded by an optional current limit (the ESO is fed the bounded value), and an
+inner PI current loop, the electrical drift cancelled, double pole at -wi/2 (its integral
+rejects D3, which a proportional loop would leave as a current error |D3|/wi)::
 
-    u = (1/g)*(wi*(i_ref - i) - f(x))
+    u = (1/g)*(wi*e_i + (wi^2/4)*integral(e_i) - f(x)),     e_i = i_ref - i
 
 Forward Euler at Ts, stable for wo*Ts < 2 (the discrete error poles are 1 - wo*Ts).
 """
@@ -93,14 +95,17 @@ class Adrc:
               'per joint', 'rad/s', low=1e-12),
         Param('observer_bandwidth', [300.0], 'ESO bandwidth wo (triple pole at -wo), < 2/Ts, '
               'per joint', 'rad/s', low=1e-12),
-        Param('current_bandwidth', [500.0], 'inner current loop bandwidth wi, < 2/Ts, per joint',
-              '1/s', low=0.0),
+        Param('current_bandwidth', [500.0], 'inner PI current loop gain wi (double pole at '
+              '-wi/2), < 2/Ts, per joint', '1/s', low=0.0),
         Param('b0', [0.0], 'ESO input gain b0; 0: the nominal model a, per joint',
               'rad/(s^2*A)', low=0.0),
+        Param('current_limit', [0.0], 'bound on i_ref (the drive current limit less a '
+              'margin), fed to the ESO as bounded (no wind-up); 0: none, per joint', 'A',
+              low=0.0),
     )
 
     def __init__(self, model, controller_bandwidth, observer_bandwidth, current_bandwidth,
-                 b0, sample_period):
+                 b0, sample_period, current_limit=0.0):
         n = model.joint_count
         self.model = model
         b0 = np.broadcast_to(np.asarray(b0, float), (n,))
@@ -116,6 +121,13 @@ class Adrc:
         self.kp = wc * wc
         self.kd = 2.0 * wc
         self.current_gain = wi.copy()
+        self.current_integral_gain = 0.25 * wi * wi
+        self.sample_period = float(sample_period)
+        self._current_integral = np.zeros(n)
+        limit = np.broadcast_to(np.asarray(current_limit, float), (n,))
+        if np.any(limit < 0.0) or not np.all(np.isfinite(limit)):
+            raise ControllerError(f'current_limit must be finite and >= 0 A, got {limit!r}')
+        self.current_limit = np.where(limit > 0.0, limit, np.inf)
         self.diagnostics = np.zeros((4, n))
 
     @classmethod
@@ -123,11 +135,12 @@ class Adrc:
         """Build from the controller node's ``adrc.*``."""
         return cls(settings.model(), *(settings.per_joint(key) for key in (
             'controller_bandwidth', 'observer_bandwidth', 'current_bandwidth', 'b0')),
-            settings.sample_period)
+            settings.sample_period, settings.per_joint('current_limit'))
 
     def reset(self):
         """The ESO starts again at the next sample's position."""
         self.eso.reset()
+        self._current_integral[:] = 0.0
         self.diagnostics[:] = 0.0
 
     def step(self, q, dq, i, reference, estimate):
@@ -141,10 +154,16 @@ class Adrc:
         z1, z2, z3 = self.eso.z
         yd, yd1, yd2, _ = reference
         current_reference = (self.kp * (yd - z1) + self.kd * (yd1 - z2) + yd2 - z3) / self.b0
+        # The ESO is told the current that can flow: a bound it does not know winds z3 up.
+        current_reference = np.clip(current_reference, -self.current_limit, self.current_limit)
         self.diagnostics[0] = z1
         self.diagnostics[1] = z2
         self.diagnostics[2] = z3
         self.diagnostics[3] = current_reference
         self.eso.update(q, current_reference)
         m = self.model
-        return (self.current_gain * (current_reference - i) - m.f(dq, i)) / m.g
+        error = current_reference - i
+        voltage = (self.current_gain * error
+                   + self.current_integral_gain * self._current_integral - m.f(dq, i)) / m.g
+        self._current_integral = self._current_integral + self.sample_period * error
+        return voltage

@@ -111,14 +111,15 @@ def defaults(name):
 
 
 def test_adrc_tracks_paper_sims_reference_on_the_analytic_plant():
-    """Defaults wc = 50, wo = 300 rad/s, wi = 500 1/s. 2026-12-17: 8.0e-4 rad (t >= 5 s);
-    wc = 25 rad/s quadruples it (the error scales as 1/wc^2)."""
+    """Defaults wc = 50, wo = 300 rad/s, wi = 500 1/s. The residual e ~ 3*F'/(wo*wc^2) with F
+    the total disturbance: halving wc quadruples it, halving wo doubles it (2026-12-17:
+    4.3e-5 rad; wc = 25: 1.4e-4; wo = 150: 9.9e-5)."""
     controller = defaults('adrc')
     assert isinstance(controller, Adrc) and controller.uses_observer is False
     error = closed_loop(controller)
-    assert error < 1.5e-3
-    slower = Adrc(MODEL, 25.0, 300.0, 500.0, 0.0, 1e-3)
-    assert closed_loop(slower) > 2.5 * error
+    assert error < 1e-4
+    assert closed_loop(Adrc(MODEL, 25.0, 300.0, 500.0, 0.0, 1e-3)) > 2.5 * error
+    assert closed_loop(Adrc(MODEL, 50.0, 150.0, 500.0, 0.0, 1e-3)) > 1.6 * error
 
 
 def test_super_twisting_tracks_paper_sims_reference_on_the_analytic_plant():
@@ -140,3 +141,16 @@ def test_reset_restarts_both():
         controller.step(*args)
         controller.reset()
         np.testing.assert_array_equal(controller.step(*args), first)
+
+
+def test_adrc_feeds_the_eso_the_bounded_current_reference():
+    """Without it z3 winds up against a drive that cannot deliver i_ref (paper_sim on the
+    realistic plant diverged so, 2026-12-17). From rest, e = 0: z2 <- Ts*b0*i_ref."""
+    controller = Adrc(MODEL, 50.0, 300.0, 500.0, 0.0, 1e-3, current_limit=2.0)
+    reference = np.array([[0.0], [0.0], [0.0], [0.0]])
+    controller.step(np.array([0.5]), np.zeros(1), np.zeros(1), reference, None)
+    assert controller.diagnostics[3, 0] == -2.0
+    assert controller.eso.z[1, 0] == pytest.approx(1e-3 * MODEL.a[0] * -2.0, rel=1e-12)
+    unbounded = Adrc(MODEL, 50.0, 300.0, 500.0, 0.0, 1e-3)
+    unbounded.step(np.array([0.5]), np.zeros(1), np.zeros(1), reference, None)
+    assert unbounded.diagnostics[3, 0] < -50.0
