@@ -120,4 +120,5 @@ def test_paper_table_has_one_row_per_controller(scenario, runs):
     rows = [line for line in lines[2:] if line.startswith('| ')]
     assert len(rows) == len(CONTROLLER_TYPES)
     assert rows[0].startswith('| ABSMC + NDO | ') and rows[0].endswith('% |')
-    assert sum('n/a' in row for row in rows) == 3
+    # n/a: every controller but absmc (the only one fed by the NDO).
+    assert sum('n/a' in row for row in rows) == len(CONTROLLER_TYPES) - 1
