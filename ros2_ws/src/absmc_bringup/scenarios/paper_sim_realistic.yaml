@@ -78,3 +78,8 @@ absmc_controller:
              derivative_filter_hz: [57.9478292897523], filter_order: 2, period: 6.283185307179586,
              learning_gain: 0.1799996167136959, phase_lead: 48, filter_half_width: 80,
              learning_start: 2.0, learning_ramp: 0.5}
+    # Not tuned for the realistic plant yet (issue 14): paper_sim.yaml's derived gains
+    # (docs/control_law.md sec. 4); adrc's current_limit keeps its ESO from winding up.
+    super_twisting: {k1: [50.0], k2: [50.0], k3: [150.0], sta_k1: [247.5], sta_k2: [10000.0]}
+    adrc: {controller_bandwidth: [50.0], observer_bandwidth: [300.0],
+           current_bandwidth: [500.0], b0: [0.0], current_limit: [2.0]}
