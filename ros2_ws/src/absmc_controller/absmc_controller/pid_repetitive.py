@@ -151,6 +151,10 @@ class PidRepetitive:
         derivative term, >= 0; 0 (the default) uses the measurement as it is.
     filter_order : {1, 2}
         Order of that low-pass.
+    integral_limit : array_like, shape (n,) or scalar
+        Anti-windup, in V, >= 0: the integral is clamped so that |ki * integral| <=
+        integral_limit (conditional integration by clamping the state: while a drive holds
+        the current, the integral cannot grow); 0 (the default) does not clamp.
 
     Raises
     ------
@@ -170,6 +174,9 @@ class PidRepetitive:
         Param('ki', [20.0], 'integral gain, per joint', 'V/(rad*s)', low=0.0),
         Param('kd', [0.2], 'derivative gain on measured velocity, per joint', 'V*s/rad',
               low=0.0),
+        Param('integral_limit', [0.0],
+              'anti-windup: the integral term ki * integral is clamped to +-integral_limit '
+              '(the integral held there), per joint; 0: no clamp', 'V', low=0.0),
         Param('derivative_filter_hz', [0.0],
               'corner of the low-pass on the measured velocity of the derivative term; 0: '
               'unfiltered, per joint', 'Hz', low=0.0),
@@ -203,11 +210,13 @@ class PidRepetitive:
             joint_count=settings.joint_count, learning_start=settings['learning_start'],
             learning_ramp=settings['learning_ramp'],
             derivative_filter_hz=settings.per_joint('derivative_filter_hz'),
-            filter_order=settings['filter_order'])
+            filter_order=settings['filter_order'],
+            integral_limit=settings.per_joint('integral_limit'))
 
     def __init__(self, kp, ki, kd, sample_period, period=0.0, learning_gain=0.0,
                  phase_lead=0, filter_half_width=20, joint_count=1, learning_start=0.0,
-                 learning_ramp=0.0, derivative_filter_hz=0.0, filter_order=1):
+                 learning_ramp=0.0, derivative_filter_hz=0.0, filter_order=1,
+                 integral_limit=0.0):
         if int(joint_count) != joint_count or joint_count < 1:
             raise ControllerError(f'joint_count must be a whole number >= 1, got '
                                   f'{joint_count!r}')
@@ -215,6 +224,13 @@ class PidRepetitive:
         self.kp = _gain(kp, 'kp', n)
         self.ki = _gain(ki, 'ki', n)
         self.kd = _gain(kd, 'kd', n)
+        limit = _gain(integral_limit, 'integral_limit', n)
+        # Only where a limit and ki are > 0: off, the step is today's, bit for bit.
+        self._integral_bound = None
+        if np.any((limit > 0.0) & (self.ki > 0.0)):
+            self._integral_bound = np.where((limit > 0.0) & (self.ki > 0.0),
+                                            limit / np.where(self.ki > 0.0, self.ki, 1.0),
+                                            np.inf)
         if not (math.isfinite(sample_period) and sample_period > 0.0):
             raise ControllerError(f'sample_period must be > 0 s, got {sample_period!r}')
         if not (math.isfinite(period) and period >= 0.0):
@@ -319,6 +335,10 @@ class PidRepetitive:
             v = np.zeros_like(error)
         augmented = error + v
         self._integral = self._integral + self.sample_period * augmented
+        if self._integral_bound is not None:
+            # clamping the state, not only the term: it cannot wind up while held
+            self._integral = np.clip(self._integral, -self._integral_bound,
+                                     self._integral_bound)
         self._k += 1
         self.diagnostics[0] = error
         self.diagnostics[1] = v

@@ -179,3 +179,26 @@ def test_delay_line_refuses_delays_it_does_not_hold():
             line.read([delay])
     with pytest.raises(ControllerError):
         FractionalDelayLine(0)
+
+
+def test_integral_limit_clamps_the_integral_term_and_off_changes_nothing():
+    # A constant 1 rad error for 1 s: the integral would reach 1 rad*s (ki * 1 = 50 V);
+    # clamped at 2 V it holds at 2 / ki, and recovers from there as soon as the error turns.
+    kwargs = dict(kp=0.0, ki=50.0, kd=0.0, sample_period=1e-3)
+    clamped = PidRepetitive(**kwargs, integral_limit=2.0)
+    free = PidRepetitive(**kwargs)
+    off = PidRepetitive(**kwargs, integral_limit=0.0)
+    reference = np.array([[1.0], [0.0], [0.0], [0.0]])
+    zeros = np.zeros(1)
+    for _ in range(1000):
+        u_clamped = clamped.step(zeros, zeros, zeros, reference, None)
+        u_free = free.step(zeros, zeros, zeros, reference, None)
+        u_off = off.step(zeros, zeros, zeros, reference, None)
+        assert u_off.tolist() == u_free.tolist()
+    assert u_clamped[0] == pytest.approx(2.0, rel=1e-12)
+    assert u_free[0] == pytest.approx(50.0, rel=1e-9)
+    # the error reverses: the clamped integral leaves its bound at once
+    u = clamped.step(np.array([2.0]), zeros, zeros, reference, None)
+    assert u[0] == pytest.approx(2.0 - 50.0 * 1e-3, rel=1e-9)
+    with pytest.raises(ControllerError, match='integral_limit'):
+        PidRepetitive(**kwargs, integral_limit=-1.0)
