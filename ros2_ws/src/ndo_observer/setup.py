@@ -26,6 +26,7 @@ setup(
         # The built-in observer, registered as any plugin is (ndo_observer.registry).
         'ndo_observer.observers': [
             'ndo = ndo_observer.observer:NonlinearDisturbanceObserver',
+            'eso = ndo_observer.eso:ExtendedStateObserverPair',
         ],
     },
 )

@@ -64,6 +64,7 @@ class NonlinearDisturbanceObserver:
 
     PARAMETERS = NDO_PARAMETERS
     PARAMETER_PREFIX = ''
+    PLUGIN_ORDER = 0
 
     def __init__(self, model, gain_d2, gain_d3, sample_period, velocity_filter_hz=0.0,
                  current_filter_hz=0.0, estimate_filter_hz=0.0, filter_order=1):

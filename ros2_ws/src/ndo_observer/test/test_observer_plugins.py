@@ -55,7 +55,7 @@ def test_an_unknown_observer_type_is_refused_by_the_parameters():
 def test_an_injected_observer_is_built_with_its_prefixed_parameters():
     registry = observer_registry()
     registry.register('zero', ZeroObserver)
-    assert registry.names() == ('ndo', 'zero')
+    assert registry.names() == ('ndo', 'eso', 'zero')    # built-ins first, in their order
     specs = registry.parameters(lambda name, plugin: getattr(plugin, 'PARAMETER_PREFIX', name))
     assert 'zero.scale' in [spec.name for spec in specs]
 
