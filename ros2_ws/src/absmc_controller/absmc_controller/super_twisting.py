@@ -8,7 +8,8 @@ through the motor current). With the back-stepping steps 1 and 2 of Backstepping
     u = (1/g)*(-k3*s3 - a*s2 - f(x) + alpha2_dot + v)
     v = -k1_st*|s3|^(1/2)*sgn(s3) + w,      w' = -k2_st*sgn(s3)
 
-so that s3' = -k3*s3 - a*s2 + v + rho with rho = D3 (plus model error). For |rho'| <= Lr
+so that s3' = -k3*s3 - a*s2 + v + rho with rho = D3 (plus model error). The measured-input
+filters and the bound on alpha2 are BacksteppingSlidingMode's (off by default). For |rho'| <= Lr
 (A/s^2), Levant's sufficient condition for finite-time convergence to s3 = s3' = 0 is
 ``k2_st > Lr`` and ``k1_st^2 >= 4*Lr*(k2_st + Lr)/(k2_st - Lr)``; then w -> -rho. The
 control is continuous (w is an integral of the switching term): no boundary layer.
@@ -77,13 +78,29 @@ class SuperTwistingSmc:
               'A^(1/2)/s', low=0.0),
         Param('sta_k2', [10000.0], 'super-twisting integral gain k2_st on sgn(s3), per joint',
               'A/s^2', low=0.0),
+        # Measured inputs, as the other back-stepping controllers' (all off by default).
+        Param('velocity_filter_hz', [0.0],
+              'corner of the low-pass on the measured joint velocity before every use; 0: '
+              'unfiltered, per joint', 'Hz', low=0.0),
+        Param('current_filter_hz', [0.0],
+              'corner of the low-pass on the measured motor current before every use; 0: '
+              'unfiltered, per joint', 'Hz', low=0.0),
+        Param('filter_order', 1, 'order of those filters (critically damped)', '', low=1,
+              high=2),
+        Param('current_limit', [0.0], 'bound on the virtual current alpha2 (the '
+              "drive's current limit less a margin); 0: none, per joint", 'A', low=0.0),
     )
 
-    def __init__(self, model, k1, k2, k3, sta_k1, sta_k2, sample_period):
+    def __init__(self, model, k1, k2, k3, sta_k1, sta_k2, sample_period,
+                 velocity_filter_hz=0.0, current_filter_hz=0.0, filter_order=1,
+                 current_limit=0.0):
         n = model.joint_count
         # delta3 = 0: the base's step 3 is the linear part only (its sat term is 0 * finite).
-        self.base = BacksteppingSlidingMode(model, k1, k2, k3, 0.0, 1.0, 0.0, 1.0,
-                                            switching='sat', use_observer=False)
+        self.base = BacksteppingSlidingMode(
+            model, k1, k2, k3, 0.0, 1.0, 0.0, 1.0, switching='sat', use_observer=False,
+            velocity_filter_hz=velocity_filter_hz, current_filter_hz=current_filter_hz,
+            filter_order=filter_order, sample_period=sample_period,
+            current_limit=current_limit)
         self.law = SuperTwistingLaw(sta_k1, sta_k2, sample_period, n)
         self.model = model
         self.diagnostics = np.zeros((4, n))
@@ -92,7 +109,10 @@ class SuperTwistingSmc:
     def from_parameters(cls, settings):
         """Build from the controller node's ``super_twisting.*``."""
         return cls(settings.model(), *(settings.per_joint(key) for key in (
-            'k1', 'k2', 'k3', 'sta_k1', 'sta_k2')), settings.sample_period)
+            'k1', 'k2', 'k3', 'sta_k1', 'sta_k2')), settings.sample_period,
+            **{key: settings.per_joint(key) for key in (
+                'velocity_filter_hz', 'current_filter_hz', 'current_limit')},
+            filter_order=settings['filter_order'])
 
     def reset(self):
         """w = 0, diagnostics 0."""
