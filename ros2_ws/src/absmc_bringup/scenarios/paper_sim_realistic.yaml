@@ -78,8 +78,16 @@ absmc_controller:
              derivative_filter_hz: [57.9478292897523], filter_order: 2, period: 6.283185307179586,
              learning_gain: 0.1799996167136959, phase_lead: 48, filter_half_width: 80,
              learning_start: 2.0, learning_ramp: 0.5}
-    # Not tuned for the realistic plant yet (issue 14): paper_sim.yaml's derived gains
-    # (docs/control_law.md sec. 4); adrc's current_limit keeps its ESO from winding up.
-    super_twisting: {k1: [50.0], k2: [50.0], k3: [150.0], sta_k1: [247.5], sta_k2: [10000.0]}
-    adrc: {controller_bandwidth: [50.0], observer_bandwidth: [300.0],
-           current_bandwidth: [500.0], b0: [0.0], current_limit: [2.0]}
+    # super_twisting and adrc (issue 14): the same procedure, budget and cost, the best trial
+    # of `ros2 run absmc_bringup tune docs/tuning/paper_sim_realistic_issue14.yaml`, recorded
+    # in docs/tuning/paper_sim_realistic/<controller>.json. b0 is the model's a (not tuned).
+    super_twisting: {k1: [78.89110858313799], k2: [124.32308000598448],
+                     k3: [79.94388812813897], sta_k1: [20.419638834550774],
+                     sta_k2: [5902.97181458688],
+                     velocity_filter_hz: [227.72379518735428],
+                     current_filter_hz: [191.50453495198218],
+                     current_limit: [1.295585035152915], filter_order: 2}
+    adrc: {controller_bandwidth: [79.0125592654534],
+           observer_bandwidth: [337.6058806106129],
+           current_bandwidth: [339.67930107631634], b0: [0.0],
+           current_limit: [1.7686008847624173]}
