@@ -24,6 +24,8 @@ LABELS = {
     'absmc_no_ndo': 'ABSMC, no NDO (sat)',
     'smc_sign': 'back-stepping SMC, sgn, no NDO',
     'pid_rc': 'PID + repetitive control',
+    'super_twisting': 'super-twisting SMC, no NDO',
+    'adrc': 'ADRC (linear ESO)',
 }
 
 COLUMNS = (
