@@ -104,6 +104,9 @@ controllers:
       absmc_controller.pid_rc.derivative_filter_hz: 100.0
       absmc_controller.pid_rc.learning_gain: 1.0
       absmc_controller.pid_rc.phase_lead: 0
+      # anti-windup, the PID's counterpart of the back-stepping laws' bound on alpha2: the
+      # integral term held within 6 V (1.5 x the 4 V disturbance it must cancel)
+      absmc_controller.pid_rc.integral_limit: 6.0
     space:
       absmc_controller.pid_rc.kp: [1.0, 50.0, log]
       absmc_controller.pid_rc.ki: [10.0, 3000.0, log]
@@ -111,3 +114,4 @@ controllers:
       absmc_controller.pid_rc.derivative_filter_hz: [20.0, 500.0, log]
       absmc_controller.pid_rc.learning_gain: [0.1, 1.5]
       absmc_controller.pid_rc.phase_lead: [0, 60, int]
+      absmc_controller.pid_rc.integral_limit: [1.0, 24.0, log]

@@ -74,9 +74,10 @@ absmc_controller:
                mu2: [0.0], delta3: [3977.002094423184], velocity_filter_hz: [315.8281583268397],
                current_filter_hz: [51.652468632950665], current_limit: [2.4888156375479773],
                filter_order: 2}
-    pid_rc: {kp: [38.749031707448566], ki: [17.963536751943852], kd: [1.0809804387096837],
-             derivative_filter_hz: [57.9478292897523], filter_order: 2, period: 6.283185307179586,
-             learning_gain: 0.1799996167136959, phase_lead: 48, filter_half_width: 80,
+    pid_rc: {kp: [40.218326522889924], ki: [968.6931833463113], kd: [1.207022060067008],
+             derivative_filter_hz: [231.1295675404112], filter_order: 2,
+             integral_limit: [2.48035185664024], period: 6.283185307179586,
+             learning_gain: 0.40277497402371415, phase_lead: 49, filter_half_width: 80,
              learning_start: 2.0, learning_ramp: 0.5}
     # super_twisting and adrc (issue 14): the same procedure, budget and cost, the best trial
     # of `ros2 run absmc_bringup tune docs/tuning/paper_sim_realistic_issue14.yaml`, recorded
