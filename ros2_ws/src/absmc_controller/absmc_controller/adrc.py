@@ -87,7 +87,9 @@ class Adrc:
 
     PLUGIN_ORDER = 5
     uses_observer = False
-    DIAGNOSTIC_LABELS = ('z1', 'z2', 'z3', 'current_reference')
+    # error = yd - q first, as PID + RC's: the analysis reads it to tell which state each
+    # command came from (absmc_analysis.freshness)
+    DIAGNOSTIC_LABELS = ('error', 'z1', 'z2', 'z3', 'current_reference')
     # Defaults for paper_sim (docs/control_law.md): wc = 50 rad/s as the back-stepping k1, k2;
     # wo = 6*wc; wi = 1/(2*Ts).
     PARAMETERS = (
@@ -128,7 +130,7 @@ class Adrc:
         if np.any(limit < 0.0) or not np.all(np.isfinite(limit)):
             raise ControllerError(f'current_limit must be finite and >= 0 A, got {limit!r}')
         self.current_limit = np.where(limit > 0.0, limit, np.inf)
-        self.diagnostics = np.zeros((4, n))
+        self.diagnostics = np.zeros((5, n))
 
     @classmethod
     def from_parameters(cls, settings):
@@ -156,10 +158,11 @@ class Adrc:
         current_reference = (self.kp * (yd - z1) + self.kd * (yd1 - z2) + yd2 - z3) / self.b0
         # The ESO is told the current that can flow: a bound it does not know winds z3 up.
         current_reference = np.clip(current_reference, -self.current_limit, self.current_limit)
-        self.diagnostics[0] = z1
-        self.diagnostics[1] = z2
-        self.diagnostics[2] = z3
-        self.diagnostics[3] = current_reference
+        self.diagnostics[0] = yd - q
+        self.diagnostics[1] = z1
+        self.diagnostics[2] = z2
+        self.diagnostics[3] = z3
+        self.diagnostics[4] = current_reference
         self.eso.update(q, current_reference)
         m = self.model
         error = current_reference - i

@@ -8,7 +8,10 @@ A controller is a class named in the entry-point group ``absmc_controller.contro
     section: ``Param('k1', [5.0], 'gain, per joint', '1/s', low=0.0)`` is the controller
     node's parameter ``<type>.k1``, validated (unknown key, type, range) like every other.
 ``DIAGNOSTIC_LABELS``
-    tuple of m distinct labels (no commas) of the rows of ``diagnostics``.
+    tuple of m distinct labels (no commas) of the rows of ``diagnostics``. With a first row
+    ``s1`` (q - y_d) or ``error`` (y_d - q) of the state and reference the command came
+    from, the analysis checks which state each applied command answered
+    (``command_freshness`` in metrics.json); otherwise it says it cannot.
 ``uses_observer``
     bool class attribute: whether ``step`` uses the NDO estimate (the graph then wires
     /disturbances/estimate to the controller and the analysis scores the estimate).

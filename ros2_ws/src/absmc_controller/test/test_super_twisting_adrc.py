@@ -149,8 +149,8 @@ def test_adrc_feeds_the_eso_the_bounded_current_reference():
     controller = Adrc(MODEL, 50.0, 300.0, 500.0, 0.0, 1e-3, current_limit=2.0)
     reference = np.array([[0.0], [0.0], [0.0], [0.0]])
     controller.step(np.array([0.5]), np.zeros(1), np.zeros(1), reference, None)
-    assert controller.diagnostics[3, 0] == -2.0
+    assert controller.diagnostics[4, 0] == -2.0
     assert controller.eso.z[1, 0] == pytest.approx(1e-3 * MODEL.a[0] * -2.0, rel=1e-12)
     unbounded = Adrc(MODEL, 50.0, 300.0, 500.0, 0.0, 1e-3)
     unbounded.step(np.array([0.5]), np.zeros(1), np.zeros(1), reference, None)
-    assert unbounded.diagnostics[3, 0] < -50.0
+    assert unbounded.diagnostics[4, 0] < -50.0
