@@ -32,8 +32,7 @@ thread), or, with ``batch_topic``, kept and written when that topic's message ar
 most MAX_BATCH kept), which scripts/run_experiment.sh uses when the recorder shares the
 loop's thread in a graph_container, so that it writes after each step's command rather
 than before it. Measured on a loaded 2-CPU machine: 8 topics at 1, 2 and 4 kHz (8k to 32k
-messages/s) from KEEP_LAST 100 publishers, recorded without a loss (the graph's
-publishers now keep 1000: absmc_common.ros_messages.GRAPH_QOS).
+messages/s) from KEEP_LAST 100 publishers, recorded without a loss.
 
 SIGINT or SIGTERM stops discovery, then the messages already queued are still written
 until the topics have been quiet for 0.1 s (at most ``drain_timeout``); a second signal
