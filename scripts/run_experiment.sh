@@ -125,7 +125,16 @@ group_alive() {
 # The node's process group is waited for: a `ros2 run` that died (killed, or failing on a
 # full disk) leaves its node running, which then gets SIGINT itself.
 stop_all() {
-  local name pid orphaned
+  local name pid orphaned known
+  # A signal between a job's start and `pids[name]=$!` (bash runs the trap between the two
+  # commands) leaves a job no name knows: every job of this shell is stopped, named or not.
+  for pid in $(jobs -p); do
+    known=0
+    for name in "${!pids[@]}"; do
+      [ "${pids[$name]}" = "$pid" ] && known=1
+    done
+    [ $known = 1 ] || pids["job $pid"]=$pid
+  done
   for name in "${!pids[@]}"; do
     kill -INT "${pids[$name]}" 2> /dev/null || true
   done

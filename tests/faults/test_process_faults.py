@@ -194,8 +194,10 @@ def test_a_realtime_run_held_by_the_watchdog_is_not_valid(tmp_path):
         return [pid for pid, command in fault_suite.marked_processes(marker)
                 if 'lib/absmc_controller/controller_node' in command]
     log = out / 'logs' / 'arm_sim.log'
-    _wait_for(lambda: controller() and log.exists() and 'graph connected' in log.read_text(),
-              'the graph to start')
+    # the realtime loop starts at the controller's first command: frozen before it, the
+    # plant would only wait, and the run would be a clean one that started late
+    _wait_for(lambda: controller() and log.exists()
+              and 'realtime loop started' in log.read_text(), 'the realtime loop to start')
     os.kill(controller()[0], signal.SIGSTOP)
     time.sleep(1.5)
     os.kill(controller()[0], signal.SIGCONT)
