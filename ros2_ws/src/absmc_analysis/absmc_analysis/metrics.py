@@ -46,6 +46,8 @@ BOX_METRIC_UNITS = {
     'weld_force_max_n': 'N',
     'wrist_force_z_mean_n': 'N',
     'wrist_force_z_sum_mean_n': 'N',
+    'wrist_force_z_sum_deviation_max_n': 'N',
+    'wrist_force_z_share_max': '',
     'box_height_range_m': 'm',
 }
 
@@ -268,14 +270,22 @@ def box_metrics(trace, mask):
         ``weld_drift_max_m``, ``weld_angle_drift_max_rad`` (largest drift of the right
         hand's weld), ``weld_force_max_n`` (largest weld force), ``wrist_force_z_mean_n``
         ([left, right] mean vertical force of the wrist sensors, world frame: the hand, and
-        what it holds, pulling the arm down is negative), ``wrist_force_z_sum_mean_n`` and
+        what it holds, pulling the arm down is negative), ``wrist_force_z_sum_mean_n``,
+        ``wrist_force_z_sum_deviation_max_n`` (largest |sum(t) - its mean|: with the mean
+        the weight carried, the worst sample's departure from it), ``wrist_force_z_share_max``
+        (the larger arm's share of the mean sum; 0.5 is an equal split) and
         ``box_height_range_m`` ([lowest, highest] box centre height relative to t = 0).
     """
     vertical = np.asarray(trace.wrist_wrench, float)[mask][:, :, 2]
     height = np.asarray(trace.box_pose, float)[:, 2] - float(trace.box_pose[0, 2])
+    total = vertical.sum(axis=1)
+    means = vertical.mean(axis=0)
     result = {
-        'wrist_force_z_mean_n': [float(v) for v in vertical.mean(axis=0)],
-        'wrist_force_z_sum_mean_n': float(vertical.sum(axis=1).mean()),
+        'wrist_force_z_mean_n': [float(v) for v in means],
+        'wrist_force_z_sum_mean_n': float(total.mean()),
+        'wrist_force_z_sum_deviation_max_n': float(np.max(np.abs(total - total.mean()))),
+        'wrist_force_z_share_max': (float(np.max(means / total.mean()))
+                                    if total.mean() != 0.0 else None),
         'box_height_range_m': [float(height[mask].min()), float(height[mask].max())],
     }
     if trace.box_closure_error is not None:

@@ -164,3 +164,22 @@ def test_plain_npy_is_not_a_trace(tmp_path):
     np.save(path, np.zeros(3))
     with pytest.raises(AnalysisError, match='not an .npz archive'):
         Trace.load(path)
+
+
+def test_box_wrist_forces_sum_deviation_and_share():
+    # left wrist -12 N, right -18 N, a +-1.5 N swing on the left after t = 0.5 s
+    time = np.arange(11) * 0.1
+    trace = make_trace(time, np.zeros(11))
+    wrench = np.zeros((11, 2, 6))
+    wrench[:, 0, 2], wrench[:, 1, 2] = -12.0, -18.0
+    wrench[6:, 0, 2] += [1.5, -1.5, 1.5, -1.5, 0.0]
+    trace.wrist_wrench = wrench
+    trace.box_pose = np.zeros((11, 7))
+    box = compute_metrics(trace, window_start=0.0)['box']
+    assert box['wrist_force_z_sum_mean_n'] == pytest.approx(-30.0)
+    assert box['wrist_force_z_sum_deviation_max_n'] == pytest.approx(1.5)
+    assert box['wrist_force_z_share_max'] == pytest.approx(0.6)            # the right arm
+    # the window's samples only: t >= 0.55 s holds the swing, its mean -30 N again
+    late = compute_metrics(trace, window_start=0.55)['box']
+    assert late['wrist_force_z_sum_deviation_max_n'] == pytest.approx(1.5)
+    assert late['wrist_force_z_mean_n'] == [pytest.approx(-12.0), pytest.approx(-18.0)]
