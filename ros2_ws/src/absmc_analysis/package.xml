@@ -11,7 +11,14 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- rosbags, mcap, mcap-ros2-support: PyPI only (requirements.txt), no rosdep keys. -->
+  <!-- The analysis rebuilds a run's cores: controller, observer, plant (render). -->
+  <exec_depend>absmc_controller</exec_depend>
+  <exec_depend>ndo_observer</exec_depend>
+  <exec_depend>arm_sim</exec_depend>
+  <!-- *-pip keys: rosdep's convention for PyPI-only libraries; set-up installs them from
+       requirements.txt (tests/test_package_deps.py checks every import is declared). -->
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

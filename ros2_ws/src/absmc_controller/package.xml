@@ -14,6 +14,9 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <!-- closed-loop tests against the plant and the reference -->
+  <test_depend>arm_sim</test_depend>
+  <test_depend>trajectory_gen</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

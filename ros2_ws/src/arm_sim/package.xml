@@ -13,7 +13,10 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- rosdep's convention for a PyPI-only library (installed from requirements.txt) -->
+  <exec_depend>python3-pybullet-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -14,6 +14,8 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <!-- the observer is tested against the plant it estimates -->
+  <test_depend>arm_sim</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -8,12 +8,14 @@
   <license>Apache-2.0</license>
 
   <exec_depend>absmc_common</exec_depend>
-  <!-- robot_model and urdf/dual_arm.urdf for the Cartesian tasks (PyBullet comes with it) -->
+  <!-- robot_model and urdf/dual_arm.urdf for the Cartesian tasks -->
   <exec_depend>arm_sim</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- inverse kinematics; rosdep's convention for a PyPI-only library (requirements.txt) -->
+  <exec_depend>python3-pybullet-pip</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
