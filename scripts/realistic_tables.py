@@ -5,8 +5,11 @@ Usage::
     python scripts/realistic_tables.py results/realistic/paper_sim/results.csv [...]
 
 Prints, per configuration (controller and swept parameters), n and the mean with its 95 %
-Student-t interval of max|e|, RMS e and TV(u)/s (worst joint; joint_1 on paper_sim), then
-the paired ratios (geometric mean over seeds, 95 % interval) that the issue's targets name.
+Student-t interval of max|e|, RMS e and TV(u)/s of joint_1 (paper_sim), or of the columns
+given by ``--metric COLUMN[@SCALE]`` (the dual arm: ``per_arm.left.ee_rms_error_m@1e3`` in
+mm), then the paired ratios (geometric mean over seeds, 95 % interval) that the issue's
+targets name. ``--worst`` adds the largest value over the seeds; a metric that is empty in
+some ok runs (a recovery time that never came) says in how many.
 """
 
 import argparse
@@ -14,6 +17,7 @@ import math
 import sys
 
 from absmc_analysis import sweep_stats
+from absmc_analysis.errors import AnalysisError
 
 METRICS = ('per_joint.joint_1.max_error', 'per_joint.joint_1.rms_error',
            'per_joint.joint_1.tv_u_per_s')
@@ -28,25 +32,53 @@ def _cell(stats):
     return f'{stats["mean"]:.3g} [{stats["low"]:.3g}, {stats["high"]:.3g}]'
 
 
+def parse_metric(text):
+    """``COLUMN[@SCALE]`` -> (column, scale, label)."""
+    column, _, scale = text.partition('@')
+    try:
+        factor = float(scale) if scale else 1.0
+    except ValueError:
+        raise SystemExit(f'realistic_tables: --metric {text!r}: expected COLUMN[@SCALE], '
+                         f'SCALE a number') from None
+    return column, factor, column + (f' (x {scale})' if scale else '')
+
+
+def metric_cell(values, scale=1.0, worst=False):
+    """Mean [95 % interval] of the non-empty values times scale; the empty ones counted."""
+    present = [v * scale for v in values if v is not None]
+    text = _cell(sweep_stats.interval(present))
+    if worst and present:
+        text += f'; max {max(present):.3g}'
+    missing = len(values) - len(present)
+    if missing:
+        text += f' ({missing} of {len(values)} empty)'
+    return text
+
+
 def _config(row, parameters):
     parts = [row['controller']] + [f'{p[len(sweep_stats.PARAM_PREFIX):]}={row[p]}'
                                    for p in parameters if row[p] not in ('', None)]
     return ', '.join(parts)
 
 
-def interval_table(rows, columns):
+def interval_table(rows, columns, metrics=None, worst=False):
+    """Markdown lines of the table and the rows per configuration.
+
+    metrics: (column, scale, label) triples; default joint_1's max|e|, RMS e, TV(u)/s.
+    """
+    metrics = metrics or [(m, 1.0, label) for m, label in zip(METRICS, LABELS)]
     parameters = sweep_stats.parameter_columns(columns)
     groups = {}
     for row in rows:
         groups.setdefault(_config(row, parameters), []).append(row)
-    lines = ['| configuration | n (not ok) | ' + ' | '.join(LABELS) + ' |',
-             '|---|---|' + '---|' * len(LABELS)]
+    lines = ['| configuration | n (not ok) | ' + ' | '.join(m[2] for m in metrics) + ' |',
+             '|---|---|' + '---|' * len(metrics)]
     for name, members in groups.items():
         good = [r for r in members if r['status'] == 'ok']
-        stats = [sweep_stats.interval([r[m] for r in good if r.get(m) is not None])
-                 for m in METRICS]
+        cells = [metric_cell([r.get(column) for r in good], scale, worst)
+                 for column, scale, _ in metrics]
         lines.append(f'| {name} | {len(good)} ({len(members) - len(good)}) | '
-                     + ' | '.join(_cell(s) for s in stats) + ' |')
+                     + ' | '.join(cells) + ' |')
     return lines, groups
 
 
@@ -71,11 +103,25 @@ def main(argv=None):
     parser.add_argument('--ratio', nargs=3, action='append', default=[],
                         metavar=('A', 'B', 'METRIC'),
                         help='paired ratio A / B of a metric (configurations as printed)')
+    parser.add_argument('--metric', action='append', default=[], metavar='COLUMN[@SCALE]',
+                        help='a results column to tabulate, optionally scaled (repeatable; '
+                             'default: joint_1 max|e|, RMS e, TV(u)/s)')
+    parser.add_argument('--worst', action='store_true',
+                        help='also the largest value over the seeds')
     args = parser.parse_args(argv)
+    metrics = [parse_metric(text) for text in args.metric]
     groups = {}
     for path in args.tables:
-        rows, columns, _ = sweep_stats.read_table(path)
-        lines, found = interval_table(rows, columns)
+        try:
+            rows, columns, _ = sweep_stats.read_table(path)
+        except AnalysisError as error:
+            print(f'realistic_tables: {error}', file=sys.stderr)
+            return 2
+        unknown = [m[0] for m in metrics if m[0] not in columns]
+        if unknown:
+            print(f'realistic_tables: {path}: no column {unknown[0]!r}', file=sys.stderr)
+            return 2
+        lines, found = interval_table(rows, columns, metrics, args.worst)
         groups.update(found)
         print(f'{path}:')
         print('\n'.join(lines))

@@ -1,7 +1,7 @@
 # exp1_circle's realistic twin (its gains as shipped, not retuned for the realistic plant),
-# ABSMC + NDO and PID + RC, seeds 0-4: 10 offline runs of the dual arm (about 22 s of CPU
+# ABSMC + NDO and PID + RC, seeds 0-9: 20 offline runs of the dual arm (about 22 s of CPU
 # each, measured 2026-12-17), docs/experiments.md, "Under the realistic profile".
 #   ros2 run absmc_bringup sweep docs/tuning/eval_exp1_circle_realistic.yaml --out results/realistic/exp1_circle
 scenario: exp1_circle_realistic
 controllers: [absmc, pid_rc]
-seeds: 5
+seeds: 10
