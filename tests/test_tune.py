@@ -124,3 +124,17 @@ def test_the_twin_holds_the_recorded_tuning_result(controller):
     for section, values in _frozen_keys(spec, controller, result).items():
         for name, value in values.items():
             assert twin[section][name] == value, f'{section}.{name}'
+
+
+@pytest.mark.parametrize('controller', ('super_twisting', 'adrc'))
+def test_the_twin_holds_the_issue14_tuning_result(controller):
+    # issue 14's two controllers, tuned by the same procedure from a spec of their own
+    spec_path = TUNING_SPEC.with_name('paper_sim_realistic_issue14.yaml')
+    result = json.loads((TUNING_RESULT / f'{controller}.json').read_text())
+    spec = tune.TuningSpec.read(spec_path).document
+    assert result['spec'] == spec
+    assert len(result['trials']) == spec['trials']
+    twin = read_parameter_file(TWIN)
+    for section, values in _frozen_keys(spec, controller, result).items():
+        for name, value in values.items():
+            assert twin[section][name] == value, f'{section}.{name}'
