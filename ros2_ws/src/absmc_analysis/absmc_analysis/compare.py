@@ -22,7 +22,10 @@ Outputs in DIR (default ``comparison``):
   paper's Fig. 3 layout, (a) PID + RC tracking, (b) ABSMC + NDO tracking, (c), (d) their
   controller outputs;
 - overlays of all runs per joint: tracking error, controller output and, for the runs
-  with an observer, the D3 estimation error.
+  with an observer, the D3 estimation error;
+- with two or more runs on a realistic plant (:mod:`absmc_analysis.plots_realism`):
+  ``overlay_stick_slip.png`` (velocity and error of each at the same reference reversal)
+  and ``overlay_spectrum.png`` (their control effort spectra).
 
 Bags do not record the controller type: ``--controllers`` names it per run, in order
 ('-' keeps what the run says).
@@ -44,7 +47,7 @@ import sys
 
 from matplotlib.figure import Figure
 
-from absmc_analysis import plots, report, sweep_stats
+from absmc_analysis import plots, plots_realism, report, sweep_stats
 from absmc_analysis.errors import AnalysisError
 from absmc_common.errors import AbsmcError
 
@@ -244,6 +247,17 @@ def make_figures(compared, out_dir, joints=None):
                            title + (f' (y axes scaled to t >= {start:g} s)'
                                     if quantity != 'command' else ''))
         figures.append((title, filename))
+    realistic = [c for c in compared if plots_realism.is_realistic(c.trace, c.document)]
+    if len(realistic) >= 2:
+        # the realistic plant's: every such run at the same reversal, and their spectra
+        traces, labels = [c.trace for c in realistic], [c.label for c in realistic]
+        start = min(c.evaluation_start for c in realistic)
+        plots_realism.plot_stick_slip_overlay(traces, labels, shared,
+                                              out / 'overlay_stick_slip.png', start)
+        plots_realism.plot_spectrum_overlay(traces, labels, shared,
+                                            out / 'overlay_spectrum.png', start)
+        figures += [('Stick-slip at the same velocity reversal', 'overlay_stick_slip.png'),
+                    ('Control effort spectra', 'overlay_spectrum.png')]
     return figures
 
 

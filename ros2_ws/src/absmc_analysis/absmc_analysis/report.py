@@ -23,7 +23,10 @@ directory):
   (sliding surfaces s1..s3, adaptive gain Delta3, or the PID + RC signals) and, for
   Cartesian runs (the trace holds end-effector positions and references), the end-effector
   path in the task plane and its x, y, z error. Lines are min/max-decimated for display
-  only (:func:`absmc_analysis.plots.envelope`).
+  only (:func:`absmc_analysis.plots.envelope`). A run on a realistic plant (measured
+  signals in its trace, or a ``realism`` section in its metrics.json) adds measured against
+  true signals, the control effort's spectrum and stick-slip at the reference's velocity
+  reversals, with their numbers (:mod:`absmc_analysis.plots_realism`).
 
 Defaults: the scenario (``--scenario``, a built-in name or a file, read through
 absmc_bringup when it is installed) gives the evaluation start, the disturbance windows and
@@ -47,10 +50,11 @@ import zlib
 
 import numpy as np
 
-from absmc_analysis import plots
+from absmc_analysis import plots, plots_realism
 from absmc_analysis.document import EXPERIMENT_OPTIONS, metrics_document
 from absmc_analysis.errors import AnalysisError
 from absmc_analysis.metrics import Trace
+from absmc_analysis.parameter_changes import format_changes
 from absmc_common.cli import interrupted
 from absmc_common.errors import AbsmcError
 from absmc_common.graph import EXPERIMENT_PARAMETERS
@@ -357,7 +361,8 @@ def has_cartesian(trace):
             and np.shape(position)[0] == np.shape(trace.time)[0])
 
 
-def make_figures(trace, out_dir, window_start=None, observer_used=True, jobs=1):
+def make_figures(trace, out_dir, window_start=None, observer_used=True, jobs=1,
+                 realistic=None):
     """Write every figure of a run into out_dir.
 
     Parameters
@@ -371,6 +376,9 @@ def make_figures(trace, out_dir, window_start=None, observer_used=True, jobs=1):
     jobs : int
         Worker processes rendering figures (forked, when :func:`fork_is_safe`; else, or
         with 1, the figures are rendered in this process).
+    realistic : bool, optional
+        Add the realistic plant's figures (absmc_analysis.plots_realism: measured against
+        true, effort spectrum, stick-slip); default: when the trace holds measurements.
 
     Returns
     -------
@@ -415,6 +423,8 @@ def make_figures(trace, out_dir, window_start=None, observer_used=True, jobs=1):
                         lambda p: plots.plot_ee_error(trace.time, trace.ee_position,
                                                       trace.ee_reference, p, window_start,
                                                       arms)))
+    if (plots_realism.is_realistic(trace) if realistic is None else realistic):
+        figures += plots_realism.realism_figures(trace, window_start, name)
     jobs = max(1, min(int(jobs or 1), len(figures)))
     if jobs > 1 and fork_is_safe():
         # Rendering is matplotlib-bound; forked workers inherit the trace (copy-on-write,
@@ -503,7 +513,14 @@ def write_markdown(path, run, document, figures, timings, evaluation_start):
         lines += ['', '## Metrics per arm (end effector)', '',
                   metrics_table(document['per_arm'], document.get('per_arm_units', {}),
                                 'arm')]
-    lines += ['', '## Figures', '']
+    if document.get('parameter_changes'):
+        lines += ['', '## Parameter changes (ros2 param set)', '',
+                  'Each holds from the sample named on (the first computed with it).', '']
+        lines += [f'- {line}' for line in format_changes(document['parameter_changes'])]
+    lines += ['']
+    if plots_realism.is_realistic(trace, document):
+        lines += plots_realism.realism_markdown(trace, evaluation_start)
+    lines += ['## Figures', '']
     for title, filename in figures:
         lines += [f'### {title}', '', f'![{title}]({filename})', '']
     lines += ['## Timing', '', ', '.join(f'{key} {value:.2f} s' for key, value in
@@ -617,7 +634,8 @@ def report(path, out_dir=None, scenario=None, controller=None, evaluation_start=
     with open(out / 'metrics.json', 'w', encoding='utf-8') as stream:
         json.dump(document, stream, indent=2)
         stream.write('\n')
-    figures = make_figures(trace, out, settings['evaluation_start'], observer_used, jobs)
+    figures = make_figures(trace, out, settings['evaluation_start'], observer_used, jobs,
+                           plots_realism.is_realistic(trace, document))
     plots_done = time.perf_counter()
     timings = {'read': read_done - start, 'metrics': metrics_done - read_done,
                'plots': plots_done - metrics_done}
