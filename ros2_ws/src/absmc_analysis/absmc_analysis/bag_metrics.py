@@ -14,11 +14,13 @@ from absmc_analysis.document import write_document
 from absmc_analysis.errors import AnalysisError
 from absmc_analysis.freshness import command_freshness
 from absmc_analysis.metrics import format_summary
-from absmc_common.graph import PLANT_STATUS_LABELS, TOPIC_PLANT_STATUS
+from absmc_analysis.parameter_changes import format_changes, parameter_changes
+from absmc_common.graph import PLANT_STATUS_LABELS, TOPIC_PARAMETER_CHANGES, TOPIC_PLANT_STATUS
 
-# What a bag's metrics document reads: the trace's topics and the plant status.
+# What a bag's metrics document reads: the trace's topics, the plant status and the
+# parameter changes.
 BAG_METRICS_TOPICS = (tuple(TRACE_REQUIRED_TOPICS) + tuple(TRACE_OPTIONAL_TOPICS)
-                      + (TOPIC_PLANT_STATUS,))
+                      + (TOPIC_PLANT_STATUS, TOPIC_PARAMETER_CHANGES))
 
 
 def recorded_plant_status(data):
@@ -88,7 +90,8 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         tell), ``bag_warnings``, ``commands_left_out`` (recorded commands the plant
         rejected: wrong length, non-finite or undecodable), and ``plant_status`` and
         ``physical_range`` (:func:`plant_status_document`, from the last message of
-        absmc_common.graph.TOPIC_PLANT_STATUS; None, with a bag warning, when not recorded).
+        absmc_common.graph.TOPIC_PLANT_STATUS; None, with a bag warning, when not recorded);
+        ``parameter_changes`` (absmc_analysis.parameter_changes) only when the run had any.
 
     Raises
     ------
@@ -127,6 +130,10 @@ def bag_document(data, trace, evaluation_start, scenario_name, uses_observer=Non
         # Samples the recording lost mid-run (realtime): the metrics cover the others.
         'samples_lost': data.lost_samples,
     }
+    # ros2 param set during the run: only when there were any (other documents unchanged).
+    changes = parameter_changes(data, sample_period_of(data))
+    if changes:
+        extra['parameter_changes'] = changes
     lost = ([f'the recording lost {data.lost_samples} samples mid-run: the metrics cover '
              f'{trace.time.size} of {trace.time.size + data.lost_samples}']
             if data.lost_samples else [])
@@ -227,6 +234,8 @@ def _main(argv):
                   file=sys.stderr)
             return 2
     print(format_summary(document))
+    for line in format_changes(document.get('parameter_changes', [])):
+        print(f'parameter change: {line}')
     if args.out:
         print(f'bag_metrics: wrote {args.out}')
     return invalid_run_code(document, 'bag_metrics')

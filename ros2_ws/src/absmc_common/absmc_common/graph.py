@@ -91,6 +91,13 @@ PLANT_STATUS_LABELS = ('samples', 'rejected_commands', 'limited_commands', 'stra
                        'watchdog_samples', 'out_of_range_samples', 'watchdog_from_start',
                        'complete')
 
+# rcl_interfaces/msg/ParameterEvent, the changes of settable parameters (ros2 param set on a
+# running node; absmc_common.ros_parameters.ParameterChanges): as /parameter_events, but the
+# stamp is the sample time t_k of the first sample computed with the new values, and each
+# node's settable parameters are published once at start as new_parameters (stamp 0), so the
+# old value of a change is known. Transient local: a recorder that subscribes late gets both.
+TOPIC_PARAMETER_CHANGES = '/parameter_changes'
+
 # The plant's true state where its sensors are not ideal (realism profile, issue 12):
 # /joint_states and /motor_states carry what the sensors measure (quantised, filtered,
 # delayed, noisy), which is what the observer and controller see; these carry the truth in
