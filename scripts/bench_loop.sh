@@ -28,7 +28,7 @@ mkdir -p "$out"
 python - "$scenario" "$duration" "$out/scenario.yaml" <<'PY'
 import sys
 import yaml
-from absmc_bringup.scenario import find_scenario
+from absmc_experiment.scenario import find_scenario
 with open(find_scenario(sys.argv[1])) as stream:
     document = yaml.safe_load(stream)
 document['arm_sim']['ros__parameters']['duration'] = float(sys.argv[2])

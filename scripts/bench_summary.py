@@ -47,7 +47,7 @@ def _exact_fresh(run):
 
 def _offline_ceiling(scenario):
     from absmc_bringup import offline
-    from absmc_bringup.scenario import Scenario
+    from absmc_experiment.scenario import Scenario
     loaded = Scenario.load(str(scenario))
     start = time.perf_counter()
     trace = offline.run(loaded)

@@ -25,8 +25,8 @@ import sys
 import time
 
 from absmc_bringup import offline
-from absmc_bringup.scenario import Scenario
 from absmc_common.errors import AbsmcError
+from absmc_experiment.scenario import Scenario
 
 CONTROLLER_LABELS = {'absmc': 'ABSMC + NDO', 'pid_rc': 'PID + RC'}
 

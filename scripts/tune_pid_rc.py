@@ -47,9 +47,9 @@ for _package in sorted(_SRC.glob('*/')):
 
 from absmc_analysis.metrics import compute_metrics  # noqa: E402
 from absmc_bringup.offline import run  # noqa: E402
-from absmc_bringup.scenario import Scenario  # noqa: E402
 from absmc_common import graph  # noqa: E402
 from absmc_common.motor_model import MotorJointModel  # noqa: E402
+from absmc_experiment.scenario import Scenario  # noqa: E402
 
 LINEARIZATION_POINTS = (0.0, 1.0)  # q0 in rad
 NO_NDO_MARGIN = 1.25  # xi3 over its sampled-loop limit

@@ -29,8 +29,8 @@ from absmc_analysis.metrics import ARM_METRIC_UNITS, compute_metrics, ee_error
 from absmc_analysis.metrics import recovery_times
 from absmc_analysis.metrics import reference_holds, Trace
 from absmc_bringup.offline import metrics_document, run
-from absmc_bringup.scenario import Scenario
 from absmc_common import graph
+from absmc_experiment.scenario import Scenario
 from arm_sim import dual_arm_plant, robot_model
 from arm_sim.disturbances import DisturbanceSet
 import dual_arm_targets as targets

@@ -26,8 +26,8 @@ import pytest
 
 from absmc_analysis.bag_reader import read_trace
 from absmc_bringup import offline
-from absmc_bringup.scenario import Scenario
 from absmc_common import graph
+from absmc_experiment.scenario import Scenario
 import dual_arm_targets as targets
 from graph_helpers import subprocess_environment
 

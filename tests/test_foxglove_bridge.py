@@ -23,7 +23,7 @@ import yaml
 from absmc_analysis.bag_reader import read_trace
 from absmc_bringup import offline
 from absmc_bringup.live_view import Throttle, topic_rates
-from absmc_bringup.scenario import Scenario
+from absmc_experiment.scenario import Scenario
 from graph_helpers import subprocess_environment
 
 # Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).

@@ -165,11 +165,7 @@ def find_cycle(graph):
     return None
 
 
-@pytest.mark.parametrize('name', [
-    pytest.param(name, marks=pytest.mark.xfail(
-        strict=True, reason='imports absmc_bringup.scenario, which depends on it: the cycle '
-        'that absmc_experiment (next commit) removes'))
-    if name == 'absmc_analysis' else name for name in sorted(packages(SRC))])
+@pytest.mark.parametrize('name', sorted(packages(SRC)))
 def test_every_import_is_declared(name):
     missing = missing_dependencies(SRC, name)
     assert missing == [], 'undeclared dependencies:\n' + '\n'.join(missing)

@@ -16,7 +16,7 @@ import yaml
 
 from absmc_analysis.bag_reader import read_trace
 from absmc_bringup import offline
-from absmc_bringup.scenario import find_scenario, Scenario
+from absmc_experiment.scenario import find_scenario, Scenario
 from graph_helpers import subprocess_environment
 
 pytestmark = pytest.mark.slow

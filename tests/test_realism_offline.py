@@ -12,7 +12,7 @@ import yaml
 
 from absmc_analysis.metrics import Trace
 from absmc_bringup import offline
-from absmc_bringup.scenario import find_scenario, Scenario
+from absmc_experiment.scenario import find_scenario, Scenario
 
 # Whole offline runs (minutes): the full tier only (scripts/test.sh --quick leaves it out).
 pytestmark = pytest.mark.slow

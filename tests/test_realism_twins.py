@@ -5,8 +5,8 @@ A change to an original that its twin misses fails here.
 
 import pytest
 
-from absmc_bringup.scenario import find_scenario, Scenario
 from absmc_common.parameters import read_parameter_file
+from absmc_experiment.scenario import find_scenario, Scenario
 
 TWINS = ('paper_sim', 'exp1_circle', 'exp2_disturbance', 'exp3_box')
 # Sections a twin takes from its original unchanged (the observer's and the controller's

@@ -24,8 +24,8 @@ import pytest
 
 from absmc_analysis import compare, sweep_stats
 from absmc_bringup import offline, sweep
-from absmc_bringup.scenario import find_scenario
 from absmc_bringup.sweep_spec import expand, read_spec
+from absmc_experiment.scenario import find_scenario
 
 MARKER = 'ABSMC_SWEEP_TEST'
 CONTROLLERS = ('absmc', 'pid_rc')

@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 
 from absmc_bringup import tune
-from absmc_bringup.scenario import find_scenario
 from absmc_bringup.sweep_spec import nested_overrides
 from absmc_common.parameters import read_parameter_file
+from absmc_experiment.scenario import find_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 TUNING_SPEC = ROOT / 'docs' / 'tuning' / 'paper_sim_realistic.yaml'

@@ -19,8 +19,8 @@ import yaml
 
 from absmc_analysis.bag_reader import read_bag, read_trace
 from absmc_bringup import offline
-from absmc_bringup.scenario import Scenario
 from absmc_common import graph
+from absmc_experiment.scenario import Scenario
 from graph_helpers import subprocess_environment
 from netns_hosts import leftovers, TwoHosts, unavailable
 

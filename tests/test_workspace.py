@@ -21,6 +21,7 @@ ENTRY_POINTS = {
     'absmc_bringup': {'offline': 'absmc_bringup.entry_points:offline',
                       'recorder': 'absmc_bringup.recorder_node:main'},
     'absmc_analysis': {},
+    'absmc_experiment': {},
 }
 
 

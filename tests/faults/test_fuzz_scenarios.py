@@ -8,7 +8,7 @@ disturbance term; a section removed or emptied; odd joint names. Most values hav
 parameter's own type, so that many pass the parameter checks and reach the core build.
 Each document goes through what the runners do before anything runs (:meth:`Scenario.load`,
 then :meth:`Scenario.check_cores`, which builds every core as the nodes do): the result must
-be a valid scenario or a BringupError with a one-line message; never a traceback of another
+be a valid scenario or an ExperimentError with a one-line message; never a traceback of another
 exception type.
 """
 
@@ -19,9 +19,9 @@ import tempfile
 from hypothesis import event, given, HealthCheck, settings, strategies as st
 import yaml
 
-from absmc_bringup.errors import BringupError
-from absmc_bringup.scenario import find_scenario, NODE_PARAMETERS, Scenario
 from absmc_common import graph
+from absmc_experiment.errors import ExperimentError
+from absmc_experiment.scenario import find_scenario, NODE_PARAMETERS, Scenario
 from arm_sim.disturbances import CHANNELS, TERMS
 
 SECTIONS = ('/**',) + tuple(NODE_PARAMETERS) + (graph.SECTION_EXPERIMENT,)
@@ -156,7 +156,7 @@ def apply(document, edit):
 
 
 def check(document, record=lambda outcome: None):
-    """Load and build as the runners do: a valid scenario, or one BringupError line."""
+    """Load and build as the runners do: a valid scenario, or one ExperimentError line."""
     with tempfile.TemporaryDirectory() as directory:
         path = Path(directory) / 'fuzz.yaml'
         path.write_text(yaml.safe_dump(document), encoding='utf-8')
@@ -165,7 +165,7 @@ def check(document, record=lambda outcome: None):
             scenario = Scenario.load(str(path))
             stage = 'core build'
             scenario.check_cores()
-        except BringupError as error:
+        except ExperimentError as error:
             message = str(error)
             assert message and '\n' not in message and '\r' not in message, repr(message)
             assert len(message) < 4000, f'a {len(message)}-character error line'

@@ -8,6 +8,8 @@
   <license>Apache-2.0</license>
 
   <exec_depend>absmc_common</exec_depend>
+  <!-- Scenarios (a run's own, or the report's scenario option): never absmc_bringup. -->
+  <exec_depend>absmc_experiment</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

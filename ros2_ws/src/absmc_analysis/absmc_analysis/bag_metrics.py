@@ -159,10 +159,10 @@ def _scenario_defaults(name_or_path, realism=None, seed=None):
     """(name, evaluation_start, controller, experiment, realism) of a scenario.
 
     Via absmc_bringup; realism is the document of a scenario whose plant is not the ideal
-    one as written (absmc_bringup.realism), else None.
+    one as written (absmc_experiment.realism), else None.
     """
     try:
-        from absmc_bringup.scenario import Scenario
+        from absmc_experiment.scenario import Scenario
     except ImportError:
         return name_or_path, None, None, None, None
     scenario = Scenario.load(name_or_path, realism, seed)

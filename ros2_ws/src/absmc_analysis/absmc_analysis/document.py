@@ -37,7 +37,7 @@ def metrics_document(trace, evaluation_start, sample_period, scenario_name, sour
     plant_status : dict, optional
         The plant's counters (absmc_common.graph.PLANT_STATUS_LABELS); None: not known.
     realism : dict, optional
-        The realism document of a plant that is not ideal (absmc_bringup.realism); an
+        The realism document of a plant that is not ideal (absmc_experiment.realism); an
         ideal run's document has no ``realism`` key.
     extra : dict, optional
         The path's own entries, placed after ``per_joint`` (a bag's ``samples``,

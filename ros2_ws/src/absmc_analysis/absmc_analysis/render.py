@@ -169,7 +169,7 @@ def render_run(trace, scenario, out_dir):
     ----------
     trace : Trace
         The run (offline or from a bag), with ee_position for the paths.
-    scenario : absmc_bringup.scenario.Scenario
+    scenario : absmc_experiment.scenario.Scenario
         Its scenario: the plant (with the box, when there is one) is rebuilt from it.
     out_dir : str or Path
         Directory (created when missing), normally the one holding metrics.json.
@@ -200,8 +200,8 @@ def main(argv=None):
                         help="the run's scenario: built-in name or path")
     parser.add_argument('--out', required=True, help='directory for the PNG files')
     args = parser.parse_args(argv)
-    from absmc_bringup.scenario import Scenario   # bringup depends on analysis, not back
     from absmc_common.errors import AbsmcError
+    from absmc_experiment.scenario import Scenario   # bringup depends on analysis, not back
     try:
         trace = Trace.load(args.trace)
         written = render_run(trace, Scenario.load(args.scenario), args.out)

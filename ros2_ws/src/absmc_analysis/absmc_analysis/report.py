@@ -286,7 +286,7 @@ def scenario_settings(name_or_path):
         When absmc_bringup is not installed; AbsmcError for an unknown or invalid scenario.
     """
     try:
-        from absmc_bringup.scenario import Scenario
+        from absmc_experiment.scenario import Scenario
     except ImportError:
         raise AnalysisError('--scenario needs absmc_bringup (not importable here)') from None
     scenario = Scenario.load(name_or_path)

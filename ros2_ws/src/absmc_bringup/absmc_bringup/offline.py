@@ -35,13 +35,13 @@ from absmc_analysis import document as metrics_json
 from absmc_analysis.document import invalid_run_code, plant_status_warnings, write_document
 from absmc_analysis.metrics import ARM_SIDES, format_summary, Trace
 from absmc_bringup.errors import BringupError
-from absmc_bringup.realism import add_realism_arguments
-from absmc_bringup.scenario import close_cores, Scenario
 from absmc_common import graph
 from absmc_common.cli import interrupted
 from absmc_common.errors import AbsmcError
 from absmc_common.timing import ns_to_s
 from absmc_controller.controllers import CONTROLLER_TYPES
+from absmc_experiment.realism import add_realism_arguments
+from absmc_experiment.scenario import close_cores, Scenario
 
 
 def run(scenario, controller_type=None):
@@ -56,10 +56,12 @@ def run(scenario, controller_type=None):
 
     Raises
     ------
+    absmc_experiment.errors.ExperimentError
+        When a core refuses its parameters (naming the node).
     BringupError
-        When a core refuses its parameters (naming the node), when the trace would not fit
-        in the memory available (before anything is allocated), or when the controller
-        produces a non-finite command (it is never applied).
+        When the trace would not fit in the memory available (before anything is
+        allocated), or when the controller produces a non-finite command (it is never
+        applied).
     """
     names = scenario.joint_names
     n = len(names)

@@ -15,9 +15,9 @@ from pathlib import Path
 import sys
 
 from absmc_bringup.offline import metrics_document, run, write_results
-from absmc_bringup.scenario import Scenario
 from absmc_common.errors import AbsmcError
 from absmc_controller.controllers import CONTROLLER_TYPES
+from absmc_experiment.scenario import Scenario
 
 LABELS = {
     'absmc': 'ABSMC + NDO',

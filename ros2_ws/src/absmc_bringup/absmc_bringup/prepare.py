@@ -12,7 +12,7 @@ so is a run too long for bag_metrics to read back in the memory available::
 
 It prints ``key=value`` lines (duration, evaluation start, controller, realism profile and
 seed) for the script. ``--realism PROFILE`` and ``--seed N`` set the scenario's realism
-(absmc_bringup.realism); when the plant's sensors are not ideal, params.yaml also holds a
+(absmc_experiment.realism); when the plant's sensors are not ideal, params.yaml also holds a
 ``recorder`` section whose ``topics`` add the ground-truth topics, so the recorder's start
 gate waits for them and the bag holds the truth of every sample.
 """
@@ -23,11 +23,11 @@ import sys
 
 from absmc_bringup.errors import BringupError
 from absmc_bringup.offline import available_memory, trace_bytes, trace_shapes
-from absmc_bringup.realism import add_realism_arguments
-from absmc_bringup.scenario import close_cores, Scenario
 from absmc_common import graph
 from absmc_common.errors import AbsmcError
 from absmc_controller.controllers import CONTROLLER_TYPES
+from absmc_experiment.realism import add_realism_arguments
+from absmc_experiment.scenario import close_cores, Scenario
 
 
 # The recorder's topics for a plant whose sensors are not ideal: the truth is waited for.

@@ -17,7 +17,7 @@ A spec is a YAML map::
 Keys are ``<section>.<parameter>`` in the scenario's own names (``/**.mode``,
 ``arm_sim.duration``, ``absmc_controller.absmc.k3``). A number given for a per-joint
 array parameter stands for ``[number]``, one value for every joint. Each cell is the base
-scenario with its overrides, validated by :class:`~absmc_bringup.scenario.Scenario` (its
+scenario with its overrides, validated by :class:`~absmc_experiment.scenario.Scenario` (its
 own messages) and its cores built (:meth:`Scenario.check_cores`) before any cell runs;
 cells that differ only in the seed or the controller share the plant's build.
 
@@ -34,12 +34,13 @@ from pathlib import Path
 import yaml
 
 from absmc_bringup.errors import BringupError
-from absmc_bringup.scenario import NODE_PARAMETERS, Scenario
 from absmc_common import graph
 from absmc_common.errors import AbsmcError
 from absmc_common.parameters import ParameterError, read_parameter_file, short_repr
 import absmc_controller.controllers
 from absmc_controller.controllers import CONTROLLER_TYPES
+from absmc_experiment.errors import ExperimentError
+from absmc_experiment.scenario import NODE_PARAMETERS, Scenario
 
 SPEC_KEYS = ('scenario', 'controllers', 'seeds', 'seed_key', 'set', 'grid', 'cases', 'search')
 DEFAULT_SEED_KEY = 'realism.seed'
@@ -265,7 +266,7 @@ def expand(spec, spec_path='.'):
         try:
             scenario = Scenario.load(name)
             scenarios.append((scenario, read_parameter_file(scenario.path)))
-        except (BringupError, ParameterError) as error:
+        except (ExperimentError, ParameterError) as error:
             raise BringupError(f'{where}{error}') from None
     cells = []
     for scenario, file_sections in scenarios:
@@ -287,7 +288,7 @@ def expand(spec, spec_path='.'):
                         sections.setdefault(section, {}).update(values)
                     try:
                         resolved = Scenario(scenario.path, sections)
-                    except BringupError as error:
+                    except ExperimentError as error:
                         cell = f'cell {len(cells)} ({scenario.name}, controller={controller}'
                         cell += f', seed={seed})' if seed is not None else ')'
                         raise BringupError(f'{where}{cell}: {error}') from None
@@ -339,7 +340,7 @@ def _check_cores(cells, seed_key, where):
                     raise BringupError(f'{scenario.path}: {controller}: {error}') from None
                 controllers.add(controller_key)
                 controller_builds += 1
-        except BringupError as error:
+        except (BringupError, ExperimentError) as error:
             raise BringupError(f'{where}{cell.describe()}: {error}') from None
     return len(built) + controller_builds
 

@@ -49,13 +49,13 @@ import warnings
 import yaml
 
 from absmc_bringup.errors import BringupError
-from absmc_bringup.scenario import Scenario
 from absmc_bringup.sweep_spec import nested_overrides
 from absmc_common import graph
 from absmc_common.cli import interrupted
 from absmc_common.errors import AbsmcError
 from absmc_common.parameters import read_parameter_file, short_repr
 from absmc_controller.controllers import CONTROLLER_TYPES
+from absmc_experiment.scenario import Scenario
 
 PROG = 'tune'
 SPEC_KEYS = ('scenario', 'seeds', 'trials', 'sampler_seed', 'startup_trials', 'tv_weight',

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 import yaml
 
-from absmc_bringup import offline, prepare, realism
-from absmc_bringup.errors import BringupError
-from absmc_bringup.scenario import find_scenario, Scenario
+from absmc_bringup import offline, prepare
 from absmc_common.parameters import read_parameter_file
+from absmc_experiment import realism
+from absmc_experiment.errors import ExperimentError
+from absmc_experiment.scenario import find_scenario, Scenario
 import arm_sim.config
 
 ARM = 'arm_sim'
@@ -45,7 +46,7 @@ def short_run_metrics(tmp_path, section, **options):
 
 def refused(tmp_path, section, **options):
     path = write_scenario(tmp_path, section)
-    with pytest.raises(BringupError) as caught:
+    with pytest.raises(ExperimentError) as caught:
         Scenario.load(str(path), **options)
     message = str(caught.value)
     assert str(path) in message and 'realism' in message
@@ -190,7 +191,7 @@ def test_a_bad_seed_on_the_command_line_is_refused(tmp_path, capsys):
 
 def test_model_error_on_the_dual_arm_inertia_is_refused(tmp_path):
     path = write_scenario(tmp_path, {'model_error': {'motor.Mt': [0.1]}}, base='exp1_circle')
-    with pytest.raises(BringupError, match="motor.Mt: no effect on plant_type 'dual_arm'"):
+    with pytest.raises(ExperimentError, match="motor.Mt: no effect on plant_type 'dual_arm'"):
         Scenario.load(str(path))
 
 

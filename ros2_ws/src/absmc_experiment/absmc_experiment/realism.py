@@ -33,8 +33,8 @@ import zlib
 
 import numpy as np
 
-from absmc_bringup.errors import BringupError
 from absmc_common.parameters import Param, ParameterError, per_joint, short_repr, validate
+from absmc_experiment.errors import ExperimentError
 
 SECTION = 'realism'
 PROFILES = ('ideal', 'realistic')
@@ -172,7 +172,7 @@ def _validated_section(section, arm_specs, joint_count, where):
         if key.startswith(OVERRIDE_PREFIX):
             name = key[len(OVERRIDE_PREFIX):]
             if name not in allowed:
-                raise BringupError(
+                raise ExperimentError(
                     f'{where}unknown key {key!r}; expected arm_sim.<name> for one of: '
                     + (', '.join(allowed) or 'none (this arm_sim has no realism parameters)'))
             overrides[name] = validate([by_name[name]], {name: value},
@@ -181,27 +181,27 @@ def _validated_section(section, arm_specs, joint_count, where):
             prefix = ERROR_PREFIX if key.startswith(ERROR_PREFIX) else RANGE_PREFIX
             name = key[len(prefix):]
             if name not in MODEL_ERROR_PARAMETERS:
-                raise BringupError(f'{where}unknown key {key!r}; expected {prefix}<name> for '
-                                   'one of: ' + ', '.join(MODEL_ERROR_PARAMETERS))
+                raise ExperimentError(f'{where}unknown key {key!r}; expected {prefix}<name> for '
+                                      'one of: ' + ', '.join(MODEL_ERROR_PARAMETERS))
             low, high = (ERROR_LOW, ERROR_HIGH) if prefix == ERROR_PREFIX else (0.0, RANGE_HIGH)
             spec = Param(key, [0.0], 'relative model error', low=low, high=high)
             checked = validate([spec], {key: value}, where)[key]
             try:
                 array = per_joint(checked, where + key, joint_count)
             except ParameterError as error:
-                raise BringupError(str(error)) from None
+                raise ExperimentError(str(error)) from None
             (errors if prefix == ERROR_PREFIX else ranges)[name] = array
         elif key in ('profile', 'seed'):
             base[key] = value
         else:
-            raise BringupError(
+            raise ExperimentError(
                 f'{where}unknown key {short_repr(key)}; expected profile, seed, '
                 f'{OVERRIDE_PREFIX}<name>, {ERROR_PREFIX}<name> or {RANGE_PREFIX}<name>')
     both = sorted(set(errors) & set(ranges))
     if both:
-        raise BringupError(f'{where}{both[0]} has both {ERROR_PREFIX}{both[0]} and '
-                           f'{RANGE_PREFIX}{both[0]}; expected one (a given error or a range '
-                           'to draw it from)')
+        raise ExperimentError(f'{where}{both[0]} has both {ERROR_PREFIX}{both[0]} and '
+                              f'{RANGE_PREFIX}{both[0]}; expected one (a given error or a range '
+                              'to draw it from)')
     return validate(BASE_PARAMETERS, base, where), overrides, errors, ranges
 
 
@@ -210,14 +210,14 @@ def realistic_defaults(arm_values, joint_names, where=''):
 
     Raises
     ------
-    BringupError
+    ExperimentError
         When this arm_sim has no realistic defaults.
     """
     try:
         from arm_sim.realism_defaults import realistic_parameters
     except ImportError:
-        raise BringupError(f'{where}profile realistic: this arm_sim has no '
-                           'arm_sim.realism_defaults.realistic_parameters') from None
+        raise ExperimentError(f'{where}profile realistic: this arm_sim has no '
+                              'arm_sim.realism_defaults.realistic_parameters') from None
     return dict(realistic_parameters(arm_values, list(joint_names)))
 
 
@@ -245,7 +245,7 @@ def resolve(section, arm_values, joint_names, arm_specs, where='', profile=None,
 
     Raises
     ------
-    BringupError
+    ExperimentError
         One line, for an unknown key, a wrong type or range, or a parameter the plant lacks.
     """
     n = len(joint_names)
@@ -259,7 +259,7 @@ def resolve(section, arm_values, joint_names, arm_specs, where='', profile=None,
         if cli:
             base = validate(BASE_PARAMETERS, dict(base, **cli), where)
     except ParameterError as error:
-        raise BringupError(str(error)) from None
+        raise ExperimentError(str(error)) from None
     realism = Realism(profile=base['profile'], seed=base['seed'])
     values = dict(arm_values)
     if realism.profile == 'realistic':
@@ -272,11 +272,11 @@ def resolve(section, arm_values, joint_names, arm_specs, where='', profile=None,
     kind = plant_kind(arm_values)
     for name in sorted(set(errors) | set(ranges)):
         if name not in values:
-            raise BringupError(f'{where}model error on {name}: this arm_sim has no such '
-                               'parameter')
+            raise ExperimentError(f'{where}model error on {name}: this arm_sim has no such '
+                                  'parameter')
         if name in NO_EFFECT[kind]:
-            raise BringupError(f'{where}model error on {name}: no effect on plant_type '
-                               f'{arm_values.get("plant_type")!r} ({NO_EFFECT[kind][name]})')
+            raise ExperimentError(f'{where}model error on {name}: no effect on plant_type '
+                                  f'{arm_values.get("plant_type")!r} ({NO_EFFECT[kind][name]})')
     drawn = draw_model_errors(realism.seed, ranges, n)
     realism.ranges = {k: [float(x) for x in v] for k, v in ranges.items()}
     errors = dict(drawn, **errors)

@@ -1,5 +1,6 @@
 """compare: the metrics of every run side by side (CSV, Markdown) and the Fig. 3 overlays,
-on short paper_sim runs of two controllers from the offline runner."""
+on short paper_sim runs of two controllers from the offline runner (absmc_bringup, hence
+here and not in absmc_analysis's test/)."""
 
 import csv
 import importlib.util
@@ -12,7 +13,7 @@ import pytest
 from absmc_analysis import compare
 from absmc_analysis.metrics import Trace
 from absmc_bringup import offline
-from absmc_bringup.scenario import Scenario
+from absmc_experiment.scenario import Scenario
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 

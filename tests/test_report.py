@@ -1,8 +1,11 @@
 """The report (metrics.json, figures, report.md), the observer re-evaluation, and their
 one-line errors; on a short paper_sim run of the offline runner, its trace and a bag
-written from it the way the graph publishes the run."""
+written from it the way the graph publishes the run. Here, not in absmc_analysis's test/:
+the runs come from absmc_bringup, which depends on absmc_analysis."""
 
+import importlib.util
 import json
+from pathlib import Path
 import struct
 import subprocess
 import sys
@@ -16,9 +19,22 @@ import yaml
 from absmc_analysis import plots, reevaluate, report
 from absmc_analysis.metrics import compute_metrics, Trace
 from absmc_bringup import offline
-from absmc_bringup.scenario import find_scenario, Scenario
-from synthetic_bags import TOPICS
+from absmc_experiment.scenario import find_scenario, Scenario
 
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _synthetic_bags():
+    """absmc_analysis's synthetic-bag helpers (its test folder), loaded from their file."""
+    spec = importlib.util.spec_from_file_location(
+        'absmc_analysis_synthetic_bags',
+        ROOT / 'ros2_ws' / 'src' / 'absmc_analysis' / 'test' / 'synthetic_bags.py')
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+TOPICS = _synthetic_bags().TOPICS
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 EVALUATION_START = 1.0
 STORE = get_typestore(Stores.ROS2_JAZZY)

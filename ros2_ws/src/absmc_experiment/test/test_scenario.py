@@ -5,8 +5,8 @@ import shutil
 import pytest
 import yaml
 
-from absmc_bringup.errors import BringupError
-from absmc_bringup.scenario import builtin_scenarios, find_scenario, Scenario
+from absmc_experiment.errors import ExperimentError
+from absmc_experiment.scenario import builtin_scenarios, find_scenario, Scenario
 
 
 def paper_sim_document():
@@ -31,7 +31,7 @@ def section(document, node):
 
 def refused(tmp_path, edit):
     path = write_scenario(tmp_path, edit)
-    with pytest.raises(BringupError) as caught:
+    with pytest.raises(ExperimentError) as caught:
         Scenario.load(str(path))
     message = str(caught.value)
     assert str(path) in message                      # says which file
@@ -68,7 +68,7 @@ def test_load_by_path_takes_the_file_stem_as_name(tmp_path):
 
 
 def test_unknown_scenario_name_lists_the_builtins():
-    with pytest.raises(BringupError) as caught:
+    with pytest.raises(ExperimentError) as caught:
         Scenario.load('paper_simm')
     assert "unknown scenario 'paper_simm'" in str(caught.value)
     assert 'paper_sim' in str(caught.value).split('one of:')[1]
@@ -76,7 +76,7 @@ def test_unknown_scenario_name_lists_the_builtins():
 
 def test_missing_file_is_named(tmp_path):
     path = tmp_path / 'absent.yaml'
-    with pytest.raises(BringupError, match=f"scenario file '{path}' does not exist"):
+    with pytest.raises(ExperimentError, match=f"scenario file '{path}' does not exist"):
         Scenario.load(str(path))
 
 
@@ -116,10 +116,10 @@ def test_bad_shared_value_is_named(tmp_path):
     assert '/**: sample_period = -0.001 is out of range' in refused(tmp_path, edit)
 
 
-def test_non_yaml_scenario_is_a_bringup_error(tmp_path):
+def test_non_yaml_scenario_is_an_experiment_error(tmp_path):
     path = tmp_path / 'broken.yaml'
     path.write_text('arm_sim: [1, 2\n', encoding='utf-8')
-    with pytest.raises(BringupError, match='is not readable YAML'):
+    with pytest.raises(ExperimentError, match='is not readable YAML'):
         Scenario.load(str(path))
 
 
@@ -128,7 +128,7 @@ def test_with_overrides_validates_again():
     changed = scenario.with_overrides({'absmc_controller': {'absmc.k1': [20.0]}})
     assert changed.nodes['absmc_controller']['absmc.k1'] == [20.0]
     assert scenario.nodes['absmc_controller']['absmc.k1'] == [50.0]
-    with pytest.raises(BringupError, match='absmc.k1'):
+    with pytest.raises(ExperimentError, match='absmc.k1'):
         scenario.with_overrides({'absmc_controller': {'absmc.k1': [-1.0]}})
 
 

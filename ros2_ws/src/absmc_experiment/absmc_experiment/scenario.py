@@ -5,7 +5,7 @@ A scenario is a ROS 2 parameter file keyed by node name (``arm_sim``, ``ndo_obse
 extra section, ``experiment``, read by the runners and the analysis. The nodes read their
 own section when started with ``--ros-args --params-file``; the offline runner reads them
 all, through the same parameter lists, so both refuse the same mistakes. An optional
-section ``realism`` (:mod:`absmc_bringup.realism`) turns the plant into a realistic one:
+section ``realism`` (:mod:`absmc_experiment.realism`) turns the plant into a realistic one:
 it rewrites the ``arm_sim`` section only, before any node sees it (the runners write the
 result into the run's parameter file).
 
@@ -21,14 +21,14 @@ from pathlib import Path
 
 import yaml
 
-from absmc_bringup import realism as realism_section
-from absmc_bringup.errors import BringupError
 from absmc_common import graph
 from absmc_common.errors import AbsmcError
 from absmc_common.parameters import Param, ParameterError, read_parameter_file
 from absmc_common.parameters import short_repr, to_parameter_file, validate
 from absmc_common.timing import period_to_ns
 import absmc_controller.controllers
+from absmc_experiment import realism as realism_section
+from absmc_experiment.errors import ExperimentError
 import arm_sim.config
 import ndo_observer.observer
 import trajectory_gen.trajectories
@@ -53,15 +53,20 @@ Cores = namedtuple('Cores', 'plant observer trajectory controller')
 MAX_DURATION = float(2**31 - 1)
 
 
+# The package whose scenarios/ folder holds the built-in scenarios: data found by name (its
+# share, or beside this package in the source tree), not imported (it depends on this one).
+SCENARIO_PACKAGE = 'absmc_bringup'
+
+
 def scenario_directories():
     """Directories holding the built-in scenarios: the installed share, then the source."""
     directories = []
     try:
         from ament_index_python.packages import get_package_share_directory
-        directories.append(Path(get_package_share_directory('absmc_bringup')) / 'scenarios')
+        directories.append(Path(get_package_share_directory(SCENARIO_PACKAGE)) / 'scenarios')
     except (ImportError, LookupError, ValueError, OSError):
         pass
-    directories.append(Path(__file__).resolve().parents[1] / 'scenarios')
+    directories.append(Path(__file__).resolve().parents[2] / SCENARIO_PACKAGE / 'scenarios')
     return directories
 
 
@@ -78,20 +83,20 @@ def find_scenario(name_or_path):
 
     Raises
     ------
-    BringupError
+    ExperimentError
         When neither a file nor a built-in scenario has that name.
     """
     path = Path(name_or_path)
     if path.suffix in ('.yaml', '.yml') or path.parent != Path('.'):
         if not path.is_file():
-            raise BringupError(f'scenario file {str(path)!r} does not exist')
+            raise ExperimentError(f'scenario file {str(path)!r} does not exist')
         return path
     for directory in scenario_directories():
         candidate = directory / f'{name_or_path}.yaml'
         if candidate.is_file():
             return candidate
-    raise BringupError(f'unknown scenario {name_or_path!r}; expected a file path or one of: '
-                       + ', '.join(builtin_scenarios()))
+    raise ExperimentError(f'unknown scenario {name_or_path!r}; expected a file path or one of: '
+                          + ', '.join(builtin_scenarios()))
 
 
 class Scenario:
@@ -115,7 +120,7 @@ class Scenario:
         Node name -> validated parameters (shared ones included).
     experiment : dict
         Validated ``experiment`` section.
-    realism : absmc_bringup.realism.Realism
+    realism : absmc_experiment.realism.Realism
         The resolved ``realism`` section; ``nodes['arm_sim']`` already holds its values.
     """
 
@@ -126,13 +131,13 @@ class Scenario:
         known = set(NODE_PARAMETERS) | {'/**', graph.SECTION_EXPERIMENT, realism_section.SECTION}
         unknown = sorted(set(sections) - known)
         if unknown:
-            raise BringupError(f'{where}unknown section {unknown[0]!r}; expected one of: '
-                               + ', '.join(sorted(known)))
+            raise ExperimentError(f'{where}unknown section {unknown[0]!r}; expected one of: '
+                                  + ', '.join(sorted(known)))
         missing = [name for name in REQUIRED_SECTIONS if name not in sections]
         if missing:
-            raise BringupError(f'{where}missing section {missing[0]!r}; a scenario sets every '
-                               'section (an empty ros__parameters: {} takes the defaults): '
-                               + ', '.join(REQUIRED_SECTIONS))
+            raise ExperimentError(f'{where}missing section {missing[0]!r}; a scenario sets every '
+                                  'section (an empty ros__parameters: {} takes the defaults): '
+                                  + ', '.join(REQUIRED_SECTIONS))
         shared = sections.get('/**', {})
         try:
             validate(graph.COMMON_PARAMETERS + [_USE_SIM_TIME], shared, where + '/**: ')
@@ -148,7 +153,7 @@ class Scenario:
                                        f'{where}{graph.SECTION_EXPERIMENT}: ')
             self.period_ns = period_to_ns(self.sample_period)
         except (ParameterError, ValueError) as error:
-            raise BringupError(str(error)) from None
+            raise ExperimentError(str(error)) from None
         self._check_shared(where)
         self._check_run_length(where)
         self._apply_realism(sections, where, realism, seed)
@@ -172,7 +177,7 @@ class Scenario:
                                        f'{where}{arm} (realism profile '
                                        f'{self.realism.profile}): ')
         except ParameterError as error:
-            raise BringupError(str(error)) from None
+            raise ExperimentError(str(error)) from None
 
     def _check_shared(self, where):
         """The shared parameters agree across nodes; joint names are usable."""
@@ -181,21 +186,21 @@ class Scenario:
             expected = self.nodes[first][param.name]
             for node, values in self.nodes.items():
                 if values[param.name] != expected:
-                    raise BringupError(
+                    raise ExperimentError(
                         f'{where}{node}: {param.name} = {short_repr(values[param.name])} '
                         f"differs from {first}'s {short_repr(expected)}; every node must use "
                         'the same value (set it once, under /**)')
         names = self.joint_names
         if not names:
-            raise BringupError(f'{where}joint_names is empty; expected at least one joint name')
+            raise ExperimentError(f'{where}joint_names is empty; expected at least one joint name')
         seen = set()
         for name in names:
             if not name or name.split() != [name]:
-                raise BringupError(f'{where}joint_names: {short_repr(name)} is not a joint name; '
-                                   'expected a non-empty name without spaces')
+                raise ExperimentError(f'{where}joint_names: {short_repr(name)} is not a joint '
+                                      'name; expected a non-empty name without spaces')
             if name in seen:
-                raise BringupError(f'{where}joint_names: {short_repr(name)} appears more than '
-                                   'once; expected each joint once')
+                raise ExperimentError(f'{where}joint_names: {short_repr(name)} appears more than '
+                                      'once; expected each joint once')
             seen.add(name)
 
     def _check_run_length(self, where):
@@ -204,10 +209,10 @@ class Scenario:
         period = self.sample_period
         name = f'{where}{graph.NODE_ARM_SIM}: duration'
         if not math.isfinite(duration) or duration > MAX_DURATION:
-            raise BringupError(f'{name} = {duration!r} s: expected a finite duration of at '
-                               f'most {MAX_DURATION:.0f} s (the largest ROS time stamp)')
+            raise ExperimentError(f'{name} = {duration!r} s: expected a finite duration of at '
+                                  f'most {MAX_DURATION:.0f} s (the largest ROS time stamp)')
         if self.samples < 2:
-            raise BringupError(
+            raise ExperimentError(
                 f'{name} = {duration!r} s is shorter than two samples of {period!r} s; the '
                 'runners need a bounded run (0, "until stopped", is for arm_sim_node alone)')
 
@@ -216,13 +221,13 @@ class Scenario:
         """Find, read and validate a scenario (see :func:`find_scenario`).
 
         ``realism`` (a profile name) and ``seed`` replace the realism section's
-        (absmc_bringup.realism), as ``--realism`` and ``--seed`` on the runners.
+        (absmc_experiment.realism), as ``--realism`` and ``--seed`` on the runners.
         """
         path = find_scenario(name_or_path)
         try:
             sections = read_parameter_file(path)
         except ParameterError as error:
-            raise BringupError(str(error)) from None
+            raise ExperimentError(str(error)) from None
         return cls(path, sections, realism, seed)
 
     @property
@@ -265,7 +270,7 @@ class Scenario:
 
         Raises
         ------
-        BringupError
+        ExperimentError
             Naming the file, the node and the node's own reason, on one line.
         """
         names = self.joint_names
@@ -287,7 +292,7 @@ class Scenario:
                 try:
                     cores.append(build(self.nodes[node]))
                 except AbsmcError as error:
-                    raise BringupError(f'{self.path}: {node}: {error}') from None
+                    raise ExperimentError(f'{self.path}: {node}: {error}') from None
         except BaseException:
             close_cores(cores)
             raise
