@@ -175,12 +175,9 @@ def test_the_fault_suite_runs_and_judges(tmp_path):
     assert 'detected                              3' in result.stdout, result.stdout
 
 
-def test_a_realtime_run_held_by_the_watchdog_is_not_valid(tmp_path):
-    """The fault suite's silent wrong result: commands stop (here the controller is frozen
-    for 1.5 s of a 4 s realtime run), the watchdog holds 0 V for a third of the samples,
-    and the run used to exit 0 with metrics that looked like the controller's."""
-    import json
-
+def _realtime_run_with_a_process_stopped(tmp_path, executable, seconds):
+    """A 4 s realtime paper_sim run with one node frozen (SIGSTOP) for ``seconds`` once its
+    loop runs; returns (exit code, stderr, the run's directory)."""
     scenario = fault_suite.short_scenario(tmp_path / 'paper_sim_4s.yaml', 4.0)
     out = tmp_path / 'run'
     marker = uuid.uuid4().hex
@@ -190,20 +187,47 @@ def test_a_realtime_run_held_by_the_watchdog_is_not_valid(tmp_path):
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                env=env, start_new_session=True)
 
-    def controller():
+    def node():
         return [pid for pid, command in fault_suite.marked_processes(marker)
-                if 'lib/absmc_controller/controller_node' in command]
+                if executable in command]
     log = out / 'logs' / 'arm_sim.log'
     # the realtime loop starts at the controller's first command: frozen before it, the
     # plant would only wait, and the run would be a clean one that started late
-    _wait_for(lambda: controller() and log.exists()
+    _wait_for(lambda: node() and log.exists()
               and 'realtime loop started' in log.read_text(), 'the realtime loop to start')
-    os.kill(controller()[0], signal.SIGSTOP)
-    time.sleep(1.5)
-    os.kill(controller()[0], signal.SIGCONT)
+    os.kill(node()[0], signal.SIGSTOP)
+    time.sleep(seconds)
+    os.kill(node()[0], signal.SIGCONT)
     code, err, left = _finish(process, marker)
     assert left == [], (left, err)
+    return code, err, out
+
+
+def test_a_realtime_run_held_by_the_watchdog_is_not_valid(tmp_path):
+    """The fault suite's silent wrong result: commands stop (here the controller is frozen
+    for 1.5 s of a 4 s realtime run), the watchdog holds 0 V for a third of the samples,
+    and the run used to exit 0 with metrics that looked like the controller's."""
+    import json
+
+    code, err, out = _realtime_run_with_a_process_stopped(
+        tmp_path, 'lib/absmc_controller/controller_node', 1.5)
     assert code == 3, err
     assert 'the run is not valid' in err and 'watchdog held 0 V' in err, err
     validity = json.loads((out / 'metrics.json').read_text())['validity']
     assert validity['ok'] is False and 'watchdog' in validity['reasons'][0], validity
+
+
+def test_a_recorder_frozen_for_half_a_second_loses_no_sample(tmp_path):
+    """The fault suite's refused realtime bags: a recorder descheduled for longer than the
+    publishers' history (it was 100 samples) lost samples of every topic. The publishers
+    keep 1 s now; frozen for 0.5 s, the recorder fetches all of them afterwards."""
+    import json
+
+    code, err, out = _realtime_run_with_a_process_stopped(
+        tmp_path, 'lib/absmc_bringup/recorder', 0.5)
+    assert 'lost' not in err, err
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert metrics['samples_lost'] == 0, metrics['samples_lost']
+    assert metrics['samples'] == metrics['plant_status']['samples'], metrics['plant_status']
+    # a loaded machine may still make the watchdog engage (exit 3): never a lost sample
+    assert code in (0, 3), err

@@ -21,7 +21,7 @@ from absmc_common.cdr import CommandEncoder, JointStateDecoder, MultiArrayDecode
 from absmc_common.cdr import MultiArrayEncoder
 from absmc_common.errors import AbsmcError
 from absmc_common.parameters import ParameterError, per_joint
-from absmc_common.ros_messages import GRAPH_QOS
+from absmc_common.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
 from absmc_common.ros_node import run_node
 from absmc_common.ros_parameters import accept_updates, declare_parameters
 from absmc_common.sync import SampleAligner
@@ -54,9 +54,9 @@ class ControllerNode(Node):
             streams, policy='exact' if values['mode'] == 'lockstep' else 'newest',
             lead='joints')
         self._command_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS,
-                                                  GRAPH_QOS)
+                                                  GRAPH_PUBLISHER_QOS)
         self._diagnostics_pub = self.create_publisher(
-            Float64MultiArray, graph.TOPIC_CONTROLLER_DIAGNOSTICS, GRAPH_QOS)
+            Float64MultiArray, graph.TOPIC_CONTROLLER_DIAGNOSTICS, GRAPH_PUBLISHER_QOS)
         # CDR bytes in and out (absmc_common.cdr), not rclpy message objects: cheaper.
         # Stamped with the sample each command answers: the plant pairs them by it.
         self._command_encoder = CommandEncoder(n)

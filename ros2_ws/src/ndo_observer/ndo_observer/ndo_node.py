@@ -15,7 +15,8 @@ from std_msgs.msg import Float64MultiArray
 from absmc_common import graph
 from absmc_common.cdr import JointStateDecoder, MultiArrayDecoder, MultiArrayEncoder
 from absmc_common.errors import AbsmcError
-from absmc_common.ros_messages import GRAPH_QOS
+from absmc_common.parameters import ParameterError, per_joint
+from absmc_common.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
 from absmc_common.ros_node import run_node
 from absmc_common.ros_parameters import declare_parameters
 from absmc_common.sync import SampleAligner
@@ -38,7 +39,7 @@ class NdoNode(Node):
         # a time (x_k with u_k-1), so it must not skip one, even when it falls behind.
         self._aligner = SampleAligner(('joints', 'motors'), policy='exact')
         self._estimate_pub = self.create_publisher(
-            Float64MultiArray, graph.TOPIC_ESTIMATED_DISTURBANCES, GRAPH_QOS)
+            Float64MultiArray, graph.TOPIC_ESTIMATED_DISTURBANCES, GRAPH_PUBLISHER_QOS)
         # CDR bytes in and out (absmc_common.cdr), not rclpy message objects: cheaper.
         self._estimate_encoder = MultiArrayEncoder((('channel', 2), ('joint', n)))
         self._joint_decoder = JointStateDecoder()

@@ -12,7 +12,7 @@ from std_msgs.msg import Float64MultiArray
 from absmc_common import graph
 from absmc_common.cdr import ClockDecoder, MultiArrayEncoder
 from absmc_common.errors import AbsmcError
-from absmc_common.ros_messages import GRAPH_QOS
+from absmc_common.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
 from absmc_common.ros_node import run_node
 from absmc_common.ros_parameters import declare_parameters
 from absmc_common.timing import ns_to_s
@@ -28,13 +28,13 @@ class TrajectoryNode(Node):
         n = len(values['joint_names'])
         self.trajectory = build_trajectory(values, n)
         self._reference_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_REFERENCE,
-                                                    GRAPH_QOS)
+                                                    GRAPH_PUBLISHER_QOS)
         # CDR bytes in and out (absmc_common.cdr), not rclpy message objects: cheaper.
         self._reference_encoder = MultiArrayEncoder((('derivative', 4), ('joint', n)))
         self._cartesian_pub = None
         if self.trajectory.is_cartesian:
             self._cartesian_pub = self.create_publisher(
-                Float64MultiArray, graph.TOPIC_EE_REFERENCE, GRAPH_QOS)
+                Float64MultiArray, graph.TOPIC_EE_REFERENCE, GRAPH_PUBLISHER_QOS)
             self._cartesian_encoder = MultiArrayEncoder((('arm', 2), ('axis', 3)))
         self._clock_decoder = ClockDecoder()
         self.create_subscription(ClockMessage, graph.TOPIC_CLOCK, self._on_clock, GRAPH_QOS,
