@@ -11,6 +11,7 @@ import sys
 
 from absmc_analysis.metrics import ARM_METRIC_UNITS, BOX_METRIC_UNITS, compute_metrics
 from absmc_analysis.metrics import METRIC_UNITS
+from absmc_analysis.realism_signals import REALISM_METRIC_UNITS, realism_metrics
 
 # The experiment section's keys that shape the metrics (besides evaluation_start).
 EXPERIMENT_OPTIONS = ('disturbance_windows', 'recovery_tolerance', 'waypoint_holds')
@@ -53,7 +54,8 @@ def metrics_document(trace, evaluation_start, sample_period, scenario_name, sour
         end] s), ``units``, ``per_joint``, then ``extra``; for Cartesian runs
         ``per_arm_units`` and ``per_arm``, with a carried box ``box_units`` and ``box``;
         ``plant_status``, ``physical_range`` and ``validity`` (:func:`plant_status_document`);
-        ``realism`` when given.
+        ``realism`` when given (and then the per-joint ``u_power_share_above_50hz``,
+        absmc_analysis.realism_signals.realism_metrics).
 
     Raises
     ------
@@ -86,6 +88,11 @@ def metrics_document(trace, evaluation_start, sample_period, scenario_name, sour
         validity['ok'] = False
         document['validity'] = validity
     if realism is not None:
+        # the chattering share, for a realistic plant's runs only (an ideal run's document
+        # stays as it was)
+        document['units'] = {**METRIC_UNITS, **REALISM_METRIC_UNITS}
+        for name, values in realism_metrics(trace, metrics['window']).items():
+            document['per_joint'][name].update(values)
         document['realism'] = realism
     return document
 

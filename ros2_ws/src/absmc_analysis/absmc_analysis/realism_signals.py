@@ -18,6 +18,9 @@ from absmc_analysis.errors import AnalysisError
 # The chattering band: command power above this frequency in Hz (a 1 kHz loop's upper half
 # decade; the shipped tasks move below 1 Hz).
 CHATTER_BAND_HZ = 50.0
+# The per-joint metric a realistic run's metrics document adds (:func:`realism_metrics`),
+# with its unit (a share of the power: none).
+REALISM_METRIC_UNITS = {'u_power_share_above_50hz': ''}
 # Spectral peaks are looked for above this frequency in Hz (the tasks' own harmonics lie
 # below it): a limit cycle or chattering line.
 PEAK_SEARCH_HZ = 2.0
@@ -184,6 +187,29 @@ def effort_spectrum(trace, joint, window_start=None, window_end=None):
     period = float(np.median(np.diff(np.asarray(trace.time, float)[mask])))
     frequency, amplitude, power = amplitude_spectrum(u, period)
     return frequency, amplitude, power, band_share(frequency, power, CHATTER_BAND_HZ)
+
+
+def realism_metrics(trace, window):
+    """The per-joint metrics of a run on a realistic plant (REALISM_METRIC_UNITS).
+
+    Parameters
+    ----------
+    trace : absmc_analysis.metrics.Trace
+    window : sequence of float
+        [start, end] of the evaluation window in s.
+
+    Returns
+    -------
+    dict
+        ``{joint name: {'u_power_share_above_50hz': share or None}}``: the share of the
+        power of u about its mean above CHATTER_BAND_HZ over the window
+        (:func:`effort_spectrum`); None for a constant command.
+    """
+    result = {}
+    for j, name in enumerate(trace.joint_names):
+        share = effort_spectrum(trace, j, window[0], window[1])[3]
+        result[name] = {'u_power_share_above_50hz': None if np.isnan(share) else share}
+    return result
 
 
 def reversals(time, velocity, start=None, end=None, margin=0.0):

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from absmc_analysis import plots_realism, realism_signals as signals
+from absmc_analysis.document import metrics_document
 from absmc_analysis.errors import AnalysisError
-from absmc_analysis.metrics import Trace
+from absmc_analysis.metrics import METRIC_UNITS, Trace
 
 
 # --- spectrum ------------------------------------------------------------------------------
@@ -141,3 +142,27 @@ def test_zoom_is_centred_on_the_first_reversal_in_the_window():
     assert end - start == pytest.approx(0.2)
     start, end = signals.zoom_span(trace, 2.0, 0.2)    # no reversal after 2 s
     assert (start, end) == pytest.approx((2.0, 2.2))
+
+
+def test_only_a_realistic_document_holds_the_chattering_share():
+    trace = synthetic_trace()
+    t = trace.time
+    trace.command = 2.0 + 0.1 * np.sin(2 * np.pi * 100.0 * t)[:, None]     # all above 50 Hz
+    ideal = metrics_document(trace, 0.5, 1e-3, 'synthetic', 'trace')
+    assert ideal['units'] == METRIC_UNITS
+    assert 'u_power_share_above_50hz' not in ideal['per_joint']['joint_1']
+    realistic = metrics_document(trace, 0.5, 1e-3, 'synthetic', 'trace',
+                                 realism={'profile': 'realistic'})
+    share = realistic['per_joint']['joint_1'].pop('u_power_share_above_50hz')
+    assert share == signals.effort_spectrum(trace, 0, 0.5)[3]
+    assert share > 0.999
+    assert realistic['per_joint'] == ideal['per_joint']
+    assert realistic['units'] == dict(METRIC_UNITS, u_power_share_above_50hz='')
+    trace.command = 2.0 + 0.1 * np.sin(2 * np.pi * 10.0 * t)[:, None]      # all below
+    below = metrics_document(trace, 0.5, 1e-3, 'synthetic', 'trace',
+                             realism={'profile': 'realistic'})
+    assert below['per_joint']['joint_1']['u_power_share_above_50hz'] < 1e-3
+    trace.command = np.ones_like(trace.command)
+    constant = metrics_document(trace, 0.5, 1e-3, 'synthetic', 'trace',
+                                realism={'profile': 'realistic'})
+    assert constant['per_joint']['joint_1']['u_power_share_above_50hz'] is None
