@@ -77,6 +77,7 @@ METRIC_TITLES = {
     'ndo_rms_error_d3': 'NDO RMS err D3',
     'ndo_rel_rms_d2': 'NDO rel. err D2',
     'ndo_rel_rms_d3': 'NDO rel. err D3',
+    'u_power_share_above_50hz': 'u power share > 50 Hz',
     'ee_rms_error_m': 'EE RMS error',
     'ee_max_error_m': 'EE max error',
     'ee_peak_error_disturbed_m': 'EE peak error (disturbed)',
