@@ -27,7 +27,9 @@ STACKED_REVERSALS = 4
 ZOOM_WIDTH = 0.2     # s
 
 
-def _rows_figure(rows, columns, panel_height=2.0, panel_width=4.6):
+def _rows_figure(rows, columns, panel_height=None, panel_width=4.6):
+    # a row per joint: lower rows for the dual arm's 14 so the figure stays readable
+    panel_height = panel_height or (2.0 if rows <= 3 else 1.6)
     figure, axes = plots._figure(rows, columns, panel_height, panel_width, sharex=False)
     figure.subplots_adjust(wspace=0.42)     # room for each column's y label
     return figure, axes
