@@ -157,12 +157,24 @@ def band_share(frequency, power, low, high=np.inf):
 
 
 def spectral_peak(frequency, amplitude, low=0.0):
-    """The largest amplitude above low Hz: (frequency Hz, amplitude), NaNs when no bin."""
+    """The largest local maximum of the amplitude above low Hz.
+
+    Local maxima only, so the falling skirt of a line below low (the task's, leaking
+    through the window) is not taken for a peak at low.
+
+    Returns
+    -------
+    tuple of float
+        (frequency Hz, amplitude), NaNs when there is no local maximum above low.
+    """
     frequency = np.asarray(frequency, float)
-    above = np.flatnonzero(frequency > low)
-    if above.size == 0:
+    amplitude = np.asarray(amplitude, float)
+    inner = np.arange(1, amplitude.size - 1)
+    peaks = inner[(amplitude[inner] > amplitude[inner - 1])
+                  & (amplitude[inner] >= amplitude[inner + 1]) & (frequency[inner] > low)]
+    if peaks.size == 0:
         return float('nan'), float('nan')
-    k = above[np.argmax(np.asarray(amplitude, float)[above])]
+    k = peaks[np.argmax(amplitude[peaks])]
     return float(frequency[k]), float(amplitude[k])
 
 

@@ -40,6 +40,11 @@ def test_band_share_of_two_tones_is_their_power_ratio():
     assert signals.band_share(f, power, 0.0, signals.CHATTER_BAND_HZ) == \
         pytest.approx(1.0 - expected)
     assert signals.spectral_peak(f, _, 20.0) == pytest.approx((120.0, high))
+    # just above the 10 Hz line, its skirt falls: no peak there, the 120 Hz line is it
+    assert signals.spectral_peak(f, _, 10.3) == pytest.approx((120.0, high))
+    assert signals.spectral_peak(f, _, 5.0) == pytest.approx((10.0, low))
+    assert signals.spectral_peak(f, _, 121.0)[1] < 1e-9            # rounding noise only
+    assert np.isnan(signals.spectral_peak(f, 1.0 / (1.0 + f), 0.0)[0])   # no local maximum
 
 
 def test_spectrum_of_a_constant_has_no_share_and_bad_input_is_refused():
