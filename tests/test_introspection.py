@@ -254,9 +254,10 @@ def test_param_set_of_a_gain_on_the_running_controller(graph):
         assert ros2('param', 'get', node, 'absmc.k1').stdout == before
     refused = ros2('param', 'set', node, 'smc_sign.k1', '[5.0]')
     assert 'not a gain of the running controller absmc' in refused.stderr
-    read_only = ros2('param', 'set', node, 'absmc.mu2', '[1.0]')
+    # structural: fixed at start (absmc.mu2 and the other gains are settable)
+    read_only = ros2('param', 'set', node, 'absmc.filter_order', '2')
     assert read_only.stderr == ('Setting parameter failed: Trying to set a read-only '
-                                'parameter: absmc.mu2.\n')
+                                'parameter: absmc.filter_order.\n')
     accepted = ros2('param', 'set', node, 'absmc.k1', '[42.5]')
     assert accepted.stdout == 'Set parameter successful\n', accepted.stderr
     assert ros2('param', 'get', node, 'absmc.k1').stdout == \

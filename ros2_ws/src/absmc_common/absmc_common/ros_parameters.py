@@ -10,7 +10,8 @@ import sys
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.parameter import Parameter
 
-from absmc_common.parameters import ParameterError, validate
+from absmc_common import graph
+from absmc_common.parameters import ParameterError, short_repr, validate
 
 _TYPES = {
     'bool': Parameter.Type.BOOL,
@@ -85,14 +86,90 @@ def declare_parameters(node, specs):
     return values
 
 
-def accept_updates(node, specs, values, apply):
+# Keeps the start-up values and 99 changes for a subscriber that comes late (the recorder).
+_CHANGES_QOS_DEPTH = 100
+
+
+class ParameterChanges:
+    """A node's accepted parameter changes, published with the sample they first apply to.
+
+    On graph.TOPIC_PARAMETER_CHANGES (rcl_interfaces/msg/ParameterEvent, transient local):
+    at construction the current values of the dynamic specs as ``new_parameters`` (stamp
+    0), then, from :meth:`publish`, the changes accepted since the last sample as
+    ``changed_parameters``, stamped with t_k of the first sample computed with them. rclpy's
+    own /parameter_events stamps the node's clock at the time of the set, which may be one
+    sample off the one the change first applies to, and lacks the old value.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node whose parameters were declared by :func:`declare_parameters`.
+    specs : sequence of absmc_common.parameters.Param
+        The node's specs.
+    values : dict
+        Their validated values at start.
+    settable : callable, optional
+        ``settable(name)``: whether the running node takes changes of that dynamic spec
+        (those of the plugin that runs); default: every dynamic spec.
+    """
+
+    def __init__(self, node, specs, values, settable=None):
+        from rcl_interfaces.msg import ParameterEvent
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        self._node = node
+        self._event = ParameterEvent
+        self._kinds = {param.name: param.kind for param in specs}
+        self.pending = {}
+        namespace = node.get_namespace().rstrip('/')
+        self.node_name = f'{namespace}/{node.get_name()}'
+        self._publisher = node.create_publisher(
+            ParameterEvent, graph.TOPIC_PARAMETER_CHANGES, QoSProfile(
+                history=HistoryPolicy.KEEP_LAST, depth=_CHANGES_QOS_DEPTH,
+                reliability=ReliabilityPolicy.RELIABLE,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._publisher.publish(self._message(0, new_parameters=[
+            self._parameter(param.name, values[param.name]) for param in specs
+            if param.dynamic and (settable is None or settable(param.name))]))
+
+    def _parameter(self, name, value):
+        return Parameter(name, _TYPES[self._kinds[name]], value).to_parameter_msg()
+
+    def _message(self, stamp_ns, **lists):
+        from builtin_interfaces.msg import Time
+        message = self._event(node=self.node_name, **lists)
+        message.stamp = Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
+        return message
+
+    def add(self, name, old, new):
+        """Note an accepted change (validated values); a second one before a sample wins."""
+        first = self.pending.get(name, (old, new))[0]
+        self.pending[name] = (first, new)
+
+    def publish(self, sample, stamp_ns):
+        """Publish and log the pending changes: sample k (stamp t_k in ns) was computed with them.
+
+        Call after the step of that sample, only when :attr:`pending` is not empty.
+        """
+        changes, self.pending = self.pending, {}
+        self._publisher.publish(self._message(stamp_ns, changed_parameters=[
+            self._parameter(name, new) for name, (_, new) in changes.items()]))
+        for name, (old, new) in changes.items():
+            self._node.get_logger().info(
+                f'{name} = {short_repr(new)} from sample {sample} on (ros2 param set; was '
+                f'{short_repr(old)})')
+
+
+def accept_updates(node, specs, values, apply, changes=None):
     """Let ``ros2 param set`` change the specs marked ``dynamic``, checked as at start-up.
 
     rclpy refuses the other specs itself (read-only) and a change of type. A dynamic value
     goes through :func:`absmc_common.parameters.validate` (the parameter file's messages),
     then ``apply(name, value)``, which may refuse it by raising ParameterError; a refusal's
     message is the reason ``ros2 param set`` prints. Called between two callbacks of the
-    node's executor, so what ``apply`` changes holds from the next message on.
+    node's executor, so what ``apply`` changes holds from the next message on; an accepted
+    change is noted in ``changes`` (:class:`ParameterChanges`), which the node publishes
+    with the next sample it computes.
 
     Parameters
     ----------
@@ -104,6 +181,8 @@ def accept_updates(node, specs, values, apply):
         Their validated values (updated in place as changes are accepted).
     apply : callable
         ``apply(name, value)`` with the validated value.
+    changes : ParameterChanges, optional
+        Where accepted changes are noted.
     """
     from rcl_interfaces.msg import SetParametersResult
 
@@ -120,9 +199,12 @@ def accept_updates(node, specs, values, apply):
                 apply(name, checked[name])
         except ParameterError as error:
             return SetParametersResult(successful=False, reason=str(error))
-        values.update({name: checked[name] for name in changed})
+        for name in changed:
+            if changes is not None and checked[name] != values[name]:
+                changes.add(name, values[name], checked[name])
+            values[name] = checked[name]
         return SetParametersResult(successful=True)
     node.add_on_set_parameters_callback(on_set)
 
 
-__all__ = ['accept_updates', 'declare_parameters', 'ParameterError']
+__all__ = ['accept_updates', 'declare_parameters', 'ParameterChanges', 'ParameterError']

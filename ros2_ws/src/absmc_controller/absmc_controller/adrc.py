@@ -93,12 +93,13 @@ class Adrc:
     # Defaults for paper_sim (docs/control_law.md): wc = 50 rad/s as the back-stepping k1, k2;
     # wo = 6*wc; wi = 1/(2*Ts).
     PARAMETERS = (
+        # dynamic: settable on the running node (set_parameter).
         Param('controller_bandwidth', [50.0], 'closed-loop bandwidth wc (double pole at -wc), '
-              'per joint', 'rad/s', low=1e-12),
+              'per joint', 'rad/s', low=1e-12, dynamic=True),
         Param('observer_bandwidth', [300.0], 'ESO bandwidth wo (triple pole at -wo), < 2/Ts, '
-              'per joint', 'rad/s', low=1e-12),
+              'per joint', 'rad/s', low=1e-12, dynamic=True),
         Param('current_bandwidth', [500.0], 'inner PI current loop gain wi (double pole at '
-              '-wi/2), < 2/Ts, per joint', '1/s', low=0.0),
+              '-wi/2), < 2/Ts, per joint', '1/s', low=0.0, dynamic=True),
         Param('b0', [0.0], 'ESO input gain b0; 0: the nominal model a, per joint',
               'rad/(s^2*A)', low=0.0),
         Param('current_limit', [0.0], 'bound on i_ref (the drive current limit less a '
@@ -138,6 +139,39 @@ class Adrc:
         return cls(settings.model(), *(settings.per_joint(key) for key in (
             'controller_bandwidth', 'observer_bandwidth', 'current_bandwidth', 'b0')),
             settings.sample_period, settings.per_joint('current_limit'))
+
+    def set_parameter(self, key, value):
+        """Change a bandwidth (ndarray (n,)) from the next step on; the states are kept.
+
+        Raises
+        ------
+        ControllerError
+            For another name, or a bandwidth out of its range (wc > 0, wo in (0, 2/Ts), wi
+            in [0, 2/Ts)).
+        """
+        w = np.array(value, float).reshape(-1)
+        ts = self.sample_period
+        if w.shape != self.kp.shape or not np.all(np.isfinite(w)):
+            raise ControllerError(f'{key} must be {self.kp.size} finite values, got {w!r}')
+        if key == 'controller_bandwidth':
+            if np.any(w <= 0.0):
+                raise ControllerError(f'{key} must be > 0 rad/s, got {w!r}')
+            self.kp, self.kd = w * w, 2.0 * w
+        elif key == 'observer_bandwidth':
+            if np.any(w <= 0.0) or np.any(w * ts >= 2.0):
+                raise ControllerError(f'ESO bandwidth must be in (0, 2/Ts) = (0, {2.0 / ts}) '
+                                      f'rad/s, got {w!r}')
+            self.eso.bandwidth = w
+            self.eso.gains = np.vstack((3.0 * w, 3.0 * w * w, w * w * w))
+        elif key == 'current_bandwidth':
+            if np.any(w < 0.0) or np.any(w * ts >= 2.0):
+                raise ControllerError(f'current_bandwidth must be in [0, 2/Ts) = [0, '
+                                      f'{2.0 / ts}) 1/s, got {w!r}')
+            self.current_gain, self.current_integral_gain = w.copy(), 0.25 * w * w
+        else:
+            raise ControllerError(f'{key} cannot change on a running controller; gains that '
+                                  'can: controller_bandwidth, observer_bandwidth, '
+                                  'current_bandwidth')
 
     def reset(self):
         """The ESO starts again at the next sample's position."""

@@ -166,6 +166,38 @@ class BacksteppingSlidingMode:
         self.diagnostics = np.zeros((4, n))
 
     DIAGNOSTIC_LABELS = ('s1', 's2', 's3', 'delta3')
+    LIVE_GAINS = ('k1', 'k2', 'k3', 'mu2', 'xi2', 'delta3', 'xi3')
+
+    def set_parameter(self, key, value):
+        """Change a gain of LIVE_GAINS on the running controller, from the next step on.
+
+        Parameters
+        ----------
+        key : str
+            The gain's name.
+        value : ndarray, shape (n,)
+            Its new value, in the unit of the constructor's argument.
+
+        Raises
+        ------
+        ControllerError
+            For another name, a value < 0 or not finite, a boundary width <= 0 with smooth
+            switching, or Delta3 while it is adapted on line.
+        """
+        if key not in self.LIVE_GAINS:
+            raise ControllerError(f'{key} cannot change on a running controller; gains that '
+                                  f'can: {", ".join(self.LIVE_GAINS)}')
+        array = np.array(value, float).reshape(-1)
+        if array.shape != self.k1.shape or np.any(array < 0.0) \
+                or not np.all(np.isfinite(array)):
+            raise ControllerError(f'{key} must be {self.k1.size} finite values >= 0, got '
+                                  f'{array!r}')
+        if key in ('xi2', 'xi3') and self.switching == 'sat' and np.any(array <= 0.0):
+            raise ControllerError(f'{key} must be > 0 with smooth switching')
+        if key == 'delta3' and self.adaptive_delta3 is not None:
+            raise ControllerError('Delta3 is adapted on line (adaptive: true): its initial '
+                                  'value is fixed at start')
+        setattr(self, key, array)
 
     def reset(self):
         """Forget adaptation and diagnostics."""

@@ -13,23 +13,25 @@ from absmc_controller.backstepping import AdaptiveGain, BacksteppingSlidingMode
 def backstepping_parameters(k, mu2, xi2, delta3, xi3, adaptive):
     """Param specs (relative names) of one back-stepping controller section."""
     params = [
-        # k1..k3 can be changed on the running node (ControllerNode applies them).
+        # dynamic: settable on the running node (BacksteppingSlidingMode.set_parameter).
         Param('k1', [k[0]], 'back-stepping gain k1 (position), per joint', '1/s', low=0.0,
               dynamic=True),
         Param('k2', [k[1]], 'back-stepping gain k2 (velocity), per joint', '1/s', low=0.0,
               dynamic=True),
         Param('k3', [k[2]], 'back-stepping gain k3 (current), per joint', '1/s', low=0.0,
               dynamic=True),
-        Param('mu2', [mu2], 'switching gain of step 2, per joint', 'rad/s^2', low=0.0),
+        Param('mu2', [mu2], 'switching gain of step 2, per joint', 'rad/s^2', low=0.0,
+              dynamic=True),
         Param('delta3', [delta3],
               'switching gain Delta3 of step 3 (initial value when adaptive), per joint',
-              'A/s', low=0.0),
+              'A/s', low=0.0, dynamic=True),
     ]
     if xi2 is not None:
         params += [
             Param('xi2', [xi2], 'boundary width xi2 of sat(s2), per joint', 'rad/s',
-                  low=1e-12),
-            Param('xi3', [xi3], 'boundary width xi3 of sat(s3), per joint', 'A', low=1e-12),
+                  low=1e-12, dynamic=True),
+            Param('xi3', [xi3], 'boundary width xi3 of sat(s3), per joint', 'A', low=1e-12,
+                  dynamic=True),
         ]
     params += [
         Param('velocity_filter_hz', [0.0],

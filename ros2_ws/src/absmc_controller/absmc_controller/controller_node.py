@@ -23,7 +23,7 @@ from absmc_common.errors import AbsmcError
 from absmc_common.parameters import ParameterError, per_joint
 from absmc_common.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
 from absmc_common.ros_node import run_node
-from absmc_common.ros_parameters import accept_updates, declare_parameters
+from absmc_common.ros_parameters import accept_updates, declare_parameters, ParameterChanges
 from absmc_common.sync import SampleAligner
 from absmc_common.timing import period_to_ns
 from absmc_controller.controllers import build_controller, PARAMETERS
@@ -39,8 +39,11 @@ class ControllerNode(Node):
         n = self.joint_count = len(self.joint_names)
         self.controller = build_controller(values, n, values['sample_period'])
         self.controller_type = values['controller_type']
-        self._last_sample = -1
-        accept_updates(self, graph.COMMON_PARAMETERS + PARAMETERS, values, self._apply_gain)
+        specs = graph.COMMON_PARAMETERS + PARAMETERS
+        self._changes = ParameterChanges(
+            self, specs, values, lambda name: name.startswith(self.controller_type + '.'))
+        self._kinds = {param.name: param.kind for param in specs}
+        accept_updates(self, specs, values, self._apply_gain, self._changes)
         self.period_ns = period_to_ns(values['sample_period'])
         self.invalid_commands = 0
         self.rejected_inputs = 0
@@ -80,14 +83,26 @@ class ControllerNode(Node):
         self.get_logger().info(f'controller {values["controller_type"]} on {n} joints')
 
     def _apply_gain(self, name, value):
-        """``ros2 param set`` of a gain k1..k3 (validated): used from the next sample on."""
+        """``ros2 param set`` of a dynamic gain (validated): used from the next sample on.
+
+        The controller's ``set_parameter(key, value)`` applies it (per-joint arrays as
+        ndarray (n,)) or refuses it with a ControllerError; a plugin without that method
+        gets the attribute ``key`` set (absmc_controller.registry).
+        """
         prefix, _, gain = name.rpartition('.')
         if prefix != self.controller_type:
             raise ParameterError(f'{self.get_name()}: {name}: not a gain of the running '
                                  f'controller {self.controller_type}')
-        setattr(self.controller, gain, per_joint(value, name, self.joint_count))
-        self.get_logger().info(f'{name} = {list(value)} from sample {self._last_sample + 1} '
-                               'on (ros2 param set)')
+        if self._kinds[name].endswith('_array'):
+            value = per_joint(value, name, self.joint_count)
+        setter = getattr(self.controller, 'set_parameter', None)
+        if setter is None:
+            setattr(self.controller, gain, value)
+            return
+        try:
+            setter(gain, value)
+        except AbsmcError as error:
+            raise ParameterError(f'{self.get_name()}: {name}: {error}') from None
 
     def _on_input(self, stream, message):
         sample = self._aligner.push(stream, message)
@@ -116,7 +131,7 @@ class ControllerNode(Node):
             k = max(self._aligner.released + self._aligner.dropped - 1, 0)
             self._command_pub.publish(self._command_encoder.encode(k, self._zero))
             return
-        k = self._last_sample = max(round(joints.stamp_ns / self.period_ns), 0)
+        k = max(round(joints.stamp_ns / self.period_ns), 0)
         command = self.controller.step(joints.position, joints.velocity, motors[0], reference,
                                        estimate)
         if not np.isfinite(command).all():
@@ -127,6 +142,8 @@ class ControllerNode(Node):
         self._command_pub.publish(self._command_encoder.encode(k, command))
         self._diagnostics_pub.publish(
             self._diagnostics_encoder.encode(self.controller.diagnostics))
+        if self._changes.pending:
+            self._changes.publish(k, joints.stamp_ns)
 
 
 def main(args=None):

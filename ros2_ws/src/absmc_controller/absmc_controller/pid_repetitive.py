@@ -170,10 +170,11 @@ class PidRepetitive:
     # The controller node's pid_rc.* parameters (absmc_controller.registry). The defaults'
     # repetitive shape: absmc_controller.controllers and docs/pid_rc_tuning.md.
     PARAMETERS = (
-        Param('kp', [10.0], 'proportional gain, per joint', 'V/rad', low=0.0),
-        Param('ki', [20.0], 'integral gain, per joint', 'V/(rad*s)', low=0.0),
+        # dynamic: settable on the running node (set_parameter).
+        Param('kp', [10.0], 'proportional gain, per joint', 'V/rad', low=0.0, dynamic=True),
+        Param('ki', [20.0], 'integral gain, per joint', 'V/(rad*s)', low=0.0, dynamic=True),
         Param('kd', [0.2], 'derivative gain on measured velocity, per joint', 'V*s/rad',
-              low=0.0),
+              low=0.0, dynamic=True),
         Param('integral_limit', [0.0],
               'anti-windup: the integral term ki * integral is clamped to +-integral_limit '
               '(the integral held there), per joint; 0: no clamp', 'V', low=0.0),
@@ -186,7 +187,7 @@ class PidRepetitive:
               'repetitive period T (the reference period); 0 disables repetitive control',
               's', low=0.0),
         Param('learning_gain', 1.0, 'repetitive learning gain kr, < 2; 0 disables '
-              'repetitive control', '', low=0.0, high=2.0),
+              'repetitive control', '', low=0.0, high=2.0, dynamic=True),
         Param('phase_lead', 26, 'repetitive phase lead m', 'samples', low=0),
         Param('filter_half_width', 20, 'Q filter half width (taps = 2*w + 1)', 'samples',
               low=0),
@@ -224,7 +225,7 @@ class PidRepetitive:
         self.kp = _gain(kp, 'kp', n)
         self.ki = _gain(ki, 'ki', n)
         self.kd = _gain(kd, 'kd', n)
-        limit = _gain(integral_limit, 'integral_limit', n)
+        limit = self._integral_limit = _gain(integral_limit, 'integral_limit', n)
         # Only where a limit and ki are > 0: off, the step is today's, bit for bit.
         self._integral_bound = None
         if np.any((limit > 0.0) & (self.ki > 0.0)):
@@ -285,6 +286,39 @@ class PidRepetitive:
             except AbsmcError as error:
                 raise ControllerError(f'derivative filter: {error}') from None
         self.reset()
+
+    def set_parameter(self, key, value):
+        """Change kp, ki, kd (ndarray (n,)) or learning_gain (float) from the next step on.
+
+        The integral is kept: a new ki scales the integral term (and the anti-windup bound
+        follows, integral_limit / ki). kr may change in [0, 2) when repetitive control is on
+        (0 then stops the learning and keeps repeating the memory); it cannot be switched on,
+        as its memory is sized at start.
+
+        Raises
+        ------
+        ControllerError
+            For another name, a gain < 0 or not finite, kr outside [0, 2), or kr while
+            repetitive control is off.
+        """
+        if key == 'learning_gain':
+            if not self.enabled:
+                raise ControllerError('repetitive control is off (period or learning_gain 0 '
+                                      'at start): its memory is sized at start')
+            if not (math.isfinite(value) and 0.0 <= value < 2.0):
+                raise ControllerError(f'learning gain kr must be in [0, 2), got {value!r}')
+            self.learning_gain = float(value)
+            return
+        if key not in ('kp', 'ki', 'kd'):
+            raise ControllerError(f'{key} cannot change on a running controller; gains that '
+                                  'can: kp, ki, kd, learning_gain')
+        array = _gain(value, key, self.joint_count)
+        setattr(self, key, array)
+        if key == 'ki' and np.any(self._integral_limit > 0.0):
+            limit = self._integral_limit
+            self._integral_bound = np.where((limit > 0.0) & (array > 0.0),
+                                            limit / np.where(array > 0.0, array, 1.0),
+                                            np.inf)
 
     def reset(self):
         """Clear the delay lines, the integral and the sample count (learning restarts)."""

@@ -25,8 +25,12 @@ A controller is a class named in the entry-point group ``absmc_controller.contro
 ``reset()``
     back to the state after construction.
 
-A parameter declared ``dynamic=True`` may be changed on the running node; the node sets the
-controller's attribute of that name to the new per-joint array.
+A parameter declared ``dynamic=True`` may be changed on the running node (``ros2 param set``,
+validated as the parameter file is): the node calls the controller's optional
+``set_parameter(key, value)`` (key relative, value an ndarray (n,) for a per-joint array,
+else the scalar), which applies it from the next step on or refuses it with a
+ControllerError whose message is the reason ``ros2 param set`` prints; without that method,
+it sets the controller's attribute of that name. The other parameters are read-only.
 """
 
 from dataclasses import dataclass

@@ -71,13 +71,16 @@ class SuperTwistingSmc:
     # Defaults for paper_sim (docs/control_law.md): Lr = 5000 A/s^2 >= |D3'| = 4000 A/s^2,
     # k2_st = 2*Lr, k1_st = 3.5*sqrt(Lr) >= sqrt(12*Lr) (Levant's condition with k2 = 2 Lr).
     PARAMETERS = (
-        Param('k1', [50.0], 'back-stepping gain k1 (position), per joint', '1/s', low=0.0),
-        Param('k2', [50.0], 'back-stepping gain k2 (velocity), per joint', '1/s', low=0.0),
-        Param('k3', [150.0], 'linear gain k3 on s3, per joint', '1/s', low=0.0),
+        # dynamic: settable on the running node (set_parameter).
+        Param('k1', [50.0], 'back-stepping gain k1 (position), per joint', '1/s', low=0.0,
+              dynamic=True),
+        Param('k2', [50.0], 'back-stepping gain k2 (velocity), per joint', '1/s', low=0.0,
+              dynamic=True),
+        Param('k3', [150.0], 'linear gain k3 on s3, per joint', '1/s', low=0.0, dynamic=True),
         Param('sta_k1', [247.5], 'super-twisting gain k1_st on |s3|^(1/2)*sgn(s3), per joint',
-              'A^(1/2)/s', low=0.0),
+              'A^(1/2)/s', low=0.0, dynamic=True),
         Param('sta_k2', [10000.0], 'super-twisting integral gain k2_st on sgn(s3), per joint',
-              'A/s^2', low=0.0),
+              'A/s^2', low=0.0, dynamic=True),
         # Measured inputs, as the other back-stepping controllers' (all off by default).
         Param('velocity_filter_hz', [0.0],
               'corner of the low-pass on the measured joint velocity before every use; 0: '
@@ -113,6 +116,27 @@ class SuperTwistingSmc:
             **{key: settings.per_joint(key) for key in (
                 'velocity_filter_hz', 'current_filter_hz', 'current_limit')},
             filter_order=settings['filter_order'])
+
+    def set_parameter(self, key, value):
+        """Change k1, k2, k3, sta_k1 or sta_k2 (ndarray (n,)) from the next step on.
+
+        Raises
+        ------
+        ControllerError
+            For another name or a value < 0 or not finite.
+        """
+        if key in ('k1', 'k2', 'k3'):
+            self.base.set_parameter(key, value)
+            return
+        if key not in ('sta_k1', 'sta_k2'):
+            raise ControllerError(f'{key} cannot change on a running controller; gains that '
+                                  'can: k1, k2, k3, sta_k1, sta_k2')
+        array = np.array(value, float).reshape(-1)
+        if array.shape != self.law.k1.shape or np.any(array < 0.0) \
+                or not np.all(np.isfinite(array)):
+            raise ControllerError(f'{key} must be {self.law.k1.size} finite values >= 0, got '
+                                  f'{array!r}')
+        setattr(self.law, key[4:], array)
 
     def reset(self):
         """w = 0, diagnostics 0."""

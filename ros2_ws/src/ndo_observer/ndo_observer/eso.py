@@ -38,10 +38,11 @@ class ExtendedStateObserverPair:
     """
 
     PARAMETERS = (
+        # dynamic: settable on the running node (set_parameter).
         Param('bandwidth_d2', [0.0], 'ESO bandwidth w2 of channel 2 (third order on q); 0: '
-              'off, per joint', 'rad/s', low=0.0),
+              'off, per joint', 'rad/s', low=0.0, dynamic=True),
         Param('bandwidth_d3', [500.0], 'ESO bandwidth w3 of channel 3 (second order on i); 0: '
-              'off, per joint', 'rad/s', low=0.0),
+              'off, per joint', 'rad/s', low=0.0, dynamic=True),
     )
     initialized = False
     PLUGIN_ORDER = 1
@@ -66,6 +67,34 @@ class ExtendedStateObserverPair:
         """Build from the observer node's ``eso.*`` (ndo_observer.registry)."""
         return cls(settings.model(), settings.per_joint('bandwidth_d2'),
                    settings.per_joint('bandwidth_d3'), settings.sample_period)
+
+    def set_parameter(self, key, value):
+        """Change bandwidth_d2 or bandwidth_d3 (ndarray (n,), rad/s) from the next update on.
+
+        The states are kept. A channel cannot be switched on or off live (its states are
+        held at 0 while off).
+
+        Raises
+        ------
+        NdoError
+            For another name, a bandwidth outside (0, 2/Ts), or one that switches a channel
+            on or off.
+        """
+        rows = {'bandwidth_d2': 0, 'bandwidth_d3': 1}
+        if key not in rows:
+            raise NdoError(f'{key} cannot change on a running observer; gains that can: '
+                           'bandwidth_d2, bandwidth_d3')
+        w = np.array(value, float).reshape(-1)
+        limit = 2.0 / self.sample_period
+        if w.shape != (self.joint_count,) or not np.all(np.isfinite(w)) \
+                or np.any(w < 0.0) or np.any(w >= limit):
+            raise NdoError(f'{key} must be {self.joint_count} values in [0, 2/Ts) = [0, '
+                           f'{limit}) rad/s, got {w!r}')
+        row = rows[key]
+        if np.any((w > 0.0) != (self.bandwidths[row] > 0.0)):
+            raise NdoError(f'{key}: a channel cannot be switched on or off on a running '
+                           f'observer (now {self.bandwidths[row]!r})')
+        self.bandwidths[row] = w
 
     @property
     def joint_count(self):

@@ -18,10 +18,11 @@ from absmc_common.errors import AbsmcError
 from absmc_common.parameters import ParameterError, per_joint
 from absmc_common.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
 from absmc_common.ros_node import run_node
-from absmc_common.ros_parameters import declare_parameters
+from absmc_common.ros_parameters import accept_updates, declare_parameters, ParameterChanges
 from absmc_common.sync import SampleAligner
 from absmc_common.timing import period_to_ns
 from ndo_observer.observer import build_observer, PARAMETERS
+from ndo_observer.registry import parameter_prefix, REGISTRY
 
 
 class NdoNode(Node):
@@ -34,6 +35,13 @@ class NdoNode(Node):
         n = len(self.joint_names)
         self.period_ns = period_to_ns(values['sample_period'])
         self.observer = build_observer(values, n)
+        self.observer_type = values.get('observer_type', 'ndo')
+        self._prefix = parameter_prefix(self.observer_type, REGISTRY.get(self.observer_type))
+        specs = graph.COMMON_PARAMETERS + PARAMETERS
+        self._kinds = {param.name: param.kind for param in specs}
+        self._changes = ParameterChanges(
+            self, specs, values, lambda name: name.rpartition('.')[0] == self._prefix)
+        accept_updates(self, specs, values, self._apply_gain, self._changes)
         self.rejected = 0
         # Every sample in order, in both modes: the observer's recursion steps one sample at
         # a time (x_k with u_k-1), so it must not skip one, even when it falls behind.
@@ -48,6 +56,23 @@ class NdoNode(Node):
                                  lambda m: self._on_input('joints', m), GRAPH_QOS, raw=True)
         self.create_subscription(Float64MultiArray, graph.TOPIC_MOTOR_STATES,
                                  lambda m: self._on_input('motors', m), GRAPH_QOS, raw=True)
+
+    def _apply_gain(self, name, value):
+        """``ros2 param set`` of a dynamic gain (validated): used from the next sample on."""
+        prefix, _, key = name.rpartition('.')
+        if prefix != self._prefix:
+            raise ParameterError(f'{self.get_name()}: {name}: not a gain of the running '
+                                 f'observer {self.observer_type}')
+        if self._kinds[name].endswith('_array'):
+            value = per_joint(value, name, len(self.joint_names))
+        setter = getattr(self.observer, 'set_parameter', None)
+        if setter is None:
+            raise ParameterError(f'{self.get_name()}: {name}: observer {self.observer_type} '
+                                 'takes no change on the running node')
+        try:
+            setter(key, value)
+        except AbsmcError as error:
+            raise ParameterError(f'{self.get_name()}: {name}: {error}') from None
 
     def _on_input(self, stream, message):
         sample = self._aligner.push(stream, message)
@@ -75,6 +100,8 @@ class NdoNode(Node):
         else:
             estimate = self.observer.update(q, dq, motor[0], motor[1])
         self._estimate_pub.publish(self._estimate_encoder.encode(estimate))
+        if self._changes.pending:
+            self._changes.publish(k, joints.stamp_ns)
 
 
 def main(args=None):

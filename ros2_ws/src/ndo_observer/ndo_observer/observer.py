@@ -29,10 +29,11 @@ from ndo_observer.registry import ObserverSettings, parameter_prefix, REGISTRY
 
 # The NDO's own parameters: top-level names of the observer node (PARAMETER_PREFIX = '').
 NDO_PARAMETERS = (
+    # dynamic: settable on the running node (NonlinearDisturbanceObserver.set_parameter).
     Param('gain_d2', [200.0], 'observer gain l2 of channel 2 (x2 = joint velocity), per joint',
-          '1/s', low=0.0),
+          '1/s', low=0.0, dynamic=True),
     Param('gain_d3', [500.0], 'observer gain l3 of channel 3 (x3 = motor current), per joint',
-          '1/s', low=0.0),
+          '1/s', low=0.0, dynamic=True),
     Param('velocity_filter_hz', [0.0], 'corner of the low-pass on the measured joint velocity '
           'before the observer; 0: unfiltered, per joint', 'Hz', low=0.0),
     Param('current_filter_hz', [0.0], 'corner of the low-pass on the measured motor current '
@@ -76,6 +77,7 @@ class NonlinearDisturbanceObserver:
             raise NdoError(f'observer gains must be finite and >= 0 1/s, got {self.gains!r}')
         if not sample_period > 0.0:
             raise NdoError(f'sample_period must be > 0 s, got {sample_period!r}')
+        self.sample_period = sample_period
         self.decay = np.exp(-self.gains * sample_period)
         self.z = None
         self._previous = None
@@ -106,6 +108,34 @@ class NonlinearDisturbanceObserver:
         return cls(model, settings.per_joint('gain_d2'), settings.per_joint('gain_d3'),
                    settings.sample_period, filter_order=settings.get('filter_order', 1),
                    **filters)
+
+    def set_parameter(self, key, value):
+        """Change gain_d2 or gain_d3 (ndarray (n,), 1/s) from the next update on.
+
+        The estimate is kept continuous: z is shifted by the gain step times the held x
+        (D_hat = z + l*x), so a new gain changes how fast the estimate follows, not its
+        value at the change.
+
+        Raises
+        ------
+        NdoError
+            For another name or a gain < 0 or not finite.
+        """
+        rows = {'gain_d2': 0, 'gain_d3': 1}
+        if key not in rows:
+            raise NdoError(f'{key} cannot change on a running observer; gains that can: '
+                           'gain_d2, gain_d3')
+        gain = np.array(value, float).reshape(-1)
+        if gain.shape != (self.joint_count,) or np.any(gain < 0.0) \
+                or not np.all(np.isfinite(gain)):
+            raise NdoError(f'{key} must be {self.joint_count} finite values >= 0 1/s, got '
+                           f'{gain!r}')
+        row = rows[key]
+        if self.z is not None:
+            held = self._previous[1 + row]
+            self.z[row] = self.z[row] - (gain - self.gains[row]) * held
+        self.gains[row] = gain
+        self.decay = np.exp(-self.gains * self.sample_period)
 
     @property
     def initialized(self):

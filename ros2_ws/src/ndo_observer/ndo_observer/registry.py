@@ -19,6 +19,12 @@ the observer node's ``observer_type``. It estimates the disturbances D2 (rad/s^2
     the current D_hat (2, n) of the sample last given to reset() or update().
 ``initialized``
     whether reset() has been called (a property, or a class attribute the instance sets).
+
+A parameter declared ``dynamic=True`` may be changed on the running node (``ros2 param set``,
+validated as the parameter file is): the node calls the observer's ``set_parameter(key,
+value)`` (key relative to the section, value an ndarray (n,) for a per-joint array, else the
+scalar), which applies it from the next update on or refuses it with an NdoError whose
+message is the reason ``ros2 param set`` prints. The other parameters are read-only.
 """
 
 from dataclasses import dataclass
