@@ -31,8 +31,9 @@ from absmc_analysis.metrics import reference_holds, Trace
 from absmc_bringup.offline import metrics_document, run
 from absmc_common import graph
 from absmc_experiment.scenario import Scenario
-from arm_sim import dual_arm_plant, robot_model
+from arm_sim import dual_arm_plant
 from arm_sim.disturbances import DisturbanceSet
+from dual_arm_description import robot_model
 import dual_arm_targets as targets
 from graph_helpers import drain, in_process_domain
 

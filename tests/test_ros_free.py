@@ -59,7 +59,7 @@ def import_without_rclpy(names):
                           text=True, timeout=300, cwd=ROOT)
 
 
-@pytest.mark.parametrize('package', ['absmc_experiment', 'absmc_analysis'])
+@pytest.mark.parametrize('package', ['absmc_experiment', 'absmc_analysis', 'dual_arm_description'])
 def test_every_module_imports_without_rclpy(package):
     names = modules(package)
     assert len(names) > 2

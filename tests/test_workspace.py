@@ -22,6 +22,7 @@ ENTRY_POINTS = {
                       'recorder': 'absmc_bringup.recorder_node:main'},
     'absmc_analysis': {},
     'absmc_experiment': {},
+    'dual_arm_description': {},
 }
 
 

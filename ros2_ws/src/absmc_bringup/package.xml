@@ -9,6 +9,7 @@
 
   <exec_depend>absmc_common</exec_depend>
   <exec_depend>absmc_experiment</exec_depend>
+  <exec_depend>dual_arm_description</exec_depend>
   <exec_depend>arm_sim</exec_depend>
   <exec_depend>ndo_observer</exec_depend>
   <exec_depend>trajectory_gen</exec_depend>

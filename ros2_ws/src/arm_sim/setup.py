@@ -1,15 +1,7 @@
-from glob import glob
-import os
-
 from setuptools import find_packages
 from setuptools import setup
 
 package_name = 'arm_sim'
-
-
-def _files(pattern):
-    # Globbed at build time: a new file needs a rebuild (scripts/setup.sh sees it).
-    return sorted(f for f in glob(pattern) if os.path.isfile(f))
 
 
 setup(
@@ -19,7 +11,6 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        (os.path.join('share', package_name, 'urdf'), _files('urdf/*')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

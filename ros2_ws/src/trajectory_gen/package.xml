@@ -9,7 +9,7 @@
 
   <exec_depend>absmc_common</exec_depend>
   <!-- robot_model and urdf/dual_arm.urdf for the Cartesian tasks -->
-  <exec_depend>arm_sim</exec_depend>
+  <exec_depend>dual_arm_description</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

@@ -5,13 +5,13 @@ import numpy as np
 from absmc_common.motor_model import motor_parameters, MotorJointModel
 from absmc_common.parameters import Param, per_joint
 from absmc_common.resources import Closing
-from arm_sim import robot_model
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.drive import PowerStage
 from arm_sim.errors import ArmSimError
 from arm_sim.friction import JointFriction
 from arm_sim.plant import AnalyticJointPlant, DriveLimits, LIMIT_ACTIONS
 from arm_sim.sensors import encoder_resolution, Sensors, VELOCITY_SOURCES
+from dual_arm_description import robot_model
 
 # 'pybullet_single_link': eq. (1) with the mechanics integrated by PyBullet
 # (arm_sim.pybullet_plant), same parameters and interface as 'analytic'.

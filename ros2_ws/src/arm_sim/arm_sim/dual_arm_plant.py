@@ -1,8 +1,9 @@
 """The dual-arm multibody plant: 14 DC-motor joints driving the humanoid in PyBullet (ROS-free).
 
-The robot is ``urdf/dual_arm.urdf`` (see :mod:`arm_sim.robot_model` and docs/robot.md): a
-fixed torso with two mirrored 7-DOF arms. Every joint j is driven by a DC motor through a
-gear of ratio n_j (eq. 1 per joint, coefficients from a
+The robot is dual_arm_description's ``urdf/dual_arm.urdf`` (see
+:mod:`dual_arm_description.robot_model` and docs/robot.md): a fixed torso with two mirrored
+7-DOF arms. Every joint j is driven by a DC motor through a gear of ratio n_j (eq. 1 per
+joint, coefficients from a
 :class:`absmc_common.motor_model.MotorJointModel`)::
 
     L_j*i_j' = -R_j*i_j - Kb_j*dq_j + u_j - d3_j              (Kb_j at the joint side)
@@ -115,10 +116,10 @@ from absmc_common.motor_model import MotorJointModel
 from absmc_common.parameters import per_joint
 from absmc_common.resources import Closing
 from absmc_common.timing import ns_to_s
-from arm_sim import robot_model
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.errors import ArmSimError
 from arm_sim.plant import Plant
+from dual_arm_description import robot_model
 
 GRAVITY = 9.81                  # m/s², along -z
 MAX_JOINT_VELOCITY = 1e6        # rad/s: PyBullet's velocity clamp, raised so it never acts
@@ -494,7 +495,7 @@ def nominal_joint_inertia(posture=NOMINAL_POSTURE, armature=None, urdf_path=None
     Parameters
     ----------
     posture : str or array_like, shape (14,)
-        A name of :data:`arm_sim.robot_model.POSTURES` or joint positions in rad.
+        A name of :data:`dual_arm_description.robot_model.POSTURES` or joint positions in rad.
     armature : array_like, shape (14,), optional
         Reflected rotor inertias n²*J_rotor in kg·m²; by default the robot's motors'.
     urdf_path : str, optional
@@ -558,7 +559,7 @@ class DualArmPlant(Closing, Plant):
         1 kHz) costs about 0.2 ms of CPU per sample (docs/robot.md).
     armature : array_like, shape (14,), optional
         Reflected rotor inertias n²*J_rotor in kg·m² (>= 0); by default the robot's
-        motors' (:func:`arm_sim.robot_model.motor_table`).
+        motors' (:func:`dual_arm_description.robot_model.motor_table`).
     inertia_changes : sequence of str or InertiaChange
         Link inertia changes, ``'<link> inertia add=A [start=T0] [end=T1] [shape=...]'``.
     urdf_path : str, optional

@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from absmc_common.parameters import per_joint
-from arm_sim import robot_model
+from dual_arm_description import robot_model
 
 # Drives: 48 V servo drives (docs/robot.md); peak current 2.5 x rated (range 2 to 3).
 SUPPLY_VOLTAGE = 48.0            # V

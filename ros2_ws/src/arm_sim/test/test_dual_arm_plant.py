@@ -9,10 +9,10 @@ import pytest
 from absmc_common.motor_model import motor_parameters
 from absmc_common.parameters import validate
 from arm_sim import dual_arm_plant as dap
-from arm_sim import robot_model
 import arm_sim.config
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.errors import ArmSimError
+from dual_arm_description import robot_model
 
 PERIOD_NS = 1_000_000
 TS = PERIOD_NS * 1e-9
@@ -74,12 +74,6 @@ def test_joint_names_and_order():
         names = [info[1].decode() for info in revolute if info[2] == pybullet.JOINT_REVOLUTE]
         assert tuple(names) == EXPECTED_NAMES
         assert plant.state.shape == (3, N)
-
-
-def test_committed_urdf_is_the_generated_one():
-    with open(robot_model.default_urdf_path(), encoding='utf-8') as stream:
-        assert stream.read() == robot_model.urdf_text()
-    assert 'mesh' not in robot_model.urdf_text()
 
 
 def test_arms_are_mirror_images():

@@ -6,9 +6,9 @@ import pytest
 from absmc_common import graph
 from absmc_common.parameters import validate
 from arm_sim import dual_arm_plant as dap
-from arm_sim import robot_model
 from arm_sim.config import build_plant, PARAMETERS
 from arm_sim.plant import AnalyticJointPlant, Plant
+from dual_arm_description import robot_model
 
 PERIOD_NS = 1_000_000
 DUAL_ARM_NAMES = [f'{side}_joint_{k}' for side in ('left', 'right') for k in range(1, 8)]

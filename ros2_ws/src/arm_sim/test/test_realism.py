@@ -7,11 +7,11 @@ import pytest
 
 from absmc_common.motor_model import MotorJointModel
 from absmc_common.parameters import validate
-from arm_sim import robot_model
 from arm_sim.config import build_plant, drive_limits, initial_state, PARAMETERS
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.plant import AnalyticJointPlant
 from arm_sim.realism_defaults import encoder_bits, rated_current, realistic_parameters
+from dual_arm_description import robot_model
 
 PERIOD_NS = 1_000_000
 # Every new parameter at its off value, written out (what the ideal preset amounts to).

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from absmc_common.parameters import validate
-from arm_sim import robot_model
+from dual_arm_description import robot_model
 from trajectory_gen import cartesian
 from trajectory_gen.errors import TrajectoryError
 from trajectory_gen.kinematics import DualArmKinematics

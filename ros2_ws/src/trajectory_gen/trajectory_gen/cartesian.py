@@ -71,7 +71,7 @@ import time
 import numpy as np
 
 from absmc_common.parameters import Param
-from arm_sim import robot_model
+from dual_arm_description import robot_model
 from trajectory_gen.errors import TrajectoryError
 from trajectory_gen.kinematics import DualArmKinematics, orientation_error, SINGULAR
 

@@ -31,7 +31,7 @@ joint path numerically is then legitimate.
 import numpy as np
 
 from absmc_common.resources import Closing
-from arm_sim import robot_model
+from dual_arm_description import robot_model
 from trajectory_gen.errors import TrajectoryError
 
 SIDES = robot_model.SIDES
@@ -72,7 +72,7 @@ class DualArmKinematics(Closing):
     Parameters
     ----------
     urdf_path : str, optional
-        The robot description; default the shipped ``arm_sim/urdf/dual_arm.urdf``.
+        The robot description; default the shipped ``dual_arm_description/urdf/dual_arm.urdf``.
 
     Notes
     -----

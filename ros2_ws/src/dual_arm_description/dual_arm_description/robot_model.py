@@ -1,5 +1,8 @@
 """The dual-arm humanoid: kinematics, inertials, limits and its URDF generator (ROS-free).
 
+The robot description, apart from any plant: arm_sim builds its dual-arm plant from it,
+trajectory_gen its inverse kinematics, and the renders draw it.
+
 A fixed torso carries two 7-DOF arms mirrored about the torso's sagittal (x-z) plane. Each
 arm is the KUKA LBR iiwa 14 R820 chain of pybullet_data's ``kuka_iiwa/model.urdf``: its
 joint frames, link masses, centres of mass and inertia tensors copied unscaled, its fixed
@@ -18,7 +21,8 @@ positions (0.44, +0.4, 0.1) m (left) and (0.44, -0.4, 0.1) m (right), 0.44 m in 
 
 The URDF is generated once and committed (``urdf/dual_arm.urdf``); regenerate with::
 
-    python3 -m arm_sim.robot_model ros2_ws/src/arm_sim/urdf/dual_arm.urdf
+    python3 -m dual_arm_description.robot_model \
+        ros2_ws/src/dual_arm_description/urdf/dual_arm.urdf
 
 Geometry is made of primitives only (boxes, cylinders, spheres), so the file loads
 anywhere without meshes.
@@ -30,7 +34,7 @@ import sys
 
 import numpy as np
 
-from arm_sim.errors import ArmSimError
+from dual_arm_description.errors import DescriptionError
 
 SIDES = ('left', 'right')
 JOINTS_PER_ARM = 7
@@ -262,7 +266,8 @@ def default_urdf_path():
         return SOURCE_URDF_PATH
     try:
         from ament_index_python.packages import get_package_share_directory
-        return os.path.join(get_package_share_directory('arm_sim'), 'urdf', 'dual_arm.urdf')
+        return os.path.join(get_package_share_directory('dual_arm_description'), 'urdf',
+                            'dual_arm.urdf')
     except (ImportError, LookupError, OSError):
         return SOURCE_URDF_PATH
 
@@ -270,7 +275,8 @@ def default_urdf_path():
 def posture(name):
     """Joint positions (14,) in rad of a named posture of :data:`POSTURES`, both arms."""
     if name not in POSTURES:
-        raise ArmSimError(f'unknown posture {name!r}; expected one of: ' + ', '.join(POSTURES))
+        raise DescriptionError(f'unknown posture {name!r}; expected one of: '
+                               + ', '.join(POSTURES))
     return np.tile(np.asarray(POSTURES[name], dtype=float), len(SIDES))
 
 

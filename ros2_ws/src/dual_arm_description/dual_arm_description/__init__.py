@@ -1,0 +1,1 @@
+"""The dual-arm robot's description (ROS-free): URDF generator, limits, postures, motors."""
