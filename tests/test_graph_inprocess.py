@@ -149,14 +149,14 @@ def test_realtime_watchdog_applies_zero_volts_and_releases(tmp_path):
 
         spin_until(lambda: arm.plant.step_index > 50, 'the realtime plant steps', 0.25)
         np.testing.assert_array_equal(arm.applied, [0.25])
-        assert not arm._watchdog_active
+        assert not arm.supervisor.watchdog_active
         # Commands stop: after command_timeout (50 ms) the watchdog holds 0 V.
-        spin_until(lambda: arm._watchdog_active, 'the watchdog engages')
-        assert arm._last_tick_ns - arm._latest_ns > 0.05e9, 'engaged before command_timeout'
+        spin_until(lambda: arm.supervisor.watchdog_active, 'the watchdog engages')
+        assert arm.supervisor.age_at_last_tick_ns > 0.05e9, 'engaged before command_timeout'
         spin_until(lambda: arm.applied[0] == 0.0, 'the plant applies 0 V')
-        engaged = arm._watchdog_samples
+        engaged = arm.supervisor.watchdog_samples
         assert engaged > 0
-        spin_until(lambda: not arm._watchdog_active, 'commands return: released', -0.5)
+        spin_until(lambda: not arm.supervisor.watchdog_active, 'commands return: released', -0.5)
         spin_until(lambda: arm.applied[0] == -0.5, 'the plant applies the new command', -0.5)
         assert arm.loop_statistics()['watchdog_samples'] >= engaged
     finally:

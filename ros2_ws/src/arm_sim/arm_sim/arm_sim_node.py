@@ -45,7 +45,7 @@ from absmc_common.ros_node import run_node
 from absmc_common.ros_parameters import declare_parameters
 from absmc_common.timing import period_to_ns
 from arm_sim.config import build_plant, PARAMETERS
-from arm_sim.loop_statistics import LatencyHistogram
+from arm_sim.supervisor import ENGAGED, ENGAGED_FROM_START, RealtimeSupervisor, RELEASED
 
 TOPIC_LOOP_STATISTICS = '/arm_sim/loop_statistics'
 LOOP_STATISTICS_LABELS = (
@@ -73,8 +73,7 @@ class ArmSimNode(Node):
         self.stray_commands = 0
         self._stray_publishers = set()
         self.pairing_error = None
-        self._watchdog_samples = 0
-        self._watchdog_from_start = False
+        self.supervisor = None
         self._reported = {'limited': 0, 'out_of_range': 0}
         self._startup_timeout = values['startup_timeout']
         self._startup_deadline = time.monotonic() + values['startup_timeout']
@@ -135,19 +134,8 @@ class ArmSimNode(Node):
         self._clock_started = False
         self._start_timer = self.create_timer(0.01, self._try_start, clock=self._steady)
         if self.mode == 'realtime':
-            self._latest = None
-            self._latest_ns = 0
-            self._command_timeout_ns = int(values['command_timeout'] * 1e9)
-            self._watchdog_active = False
-            self._published_ns = 0
-            self._answered = False
-            # Constant time and memory per sample, quantiles to 1 us (loop_statistics).
-            self._latencies = LatencyHistogram(resolution_ns=1000)
-            self._in_time_count = 0
-            self._commands_since_start = 0
-            self._periods_missed = 0
-            self._last_tick_ns = None
-            self._age_max_ns = 0
+            self.supervisor = RealtimeSupervisor(
+                self.period_ns, int(values['command_timeout'] * 1e9), n)
             self._stats_pub = self.create_publisher(Float64MultiArray, TOPIC_LOOP_STATISTICS,
                                                     10)
             self._stats_encoder = MultiArrayEncoder(
@@ -209,7 +197,7 @@ class ArmSimNode(Node):
         self.get_logger().info('graph connected, starting at sample 0')
         self._publish_sample()
         if self.mode == 'realtime':
-            self._published_ns = time.monotonic_ns()
+            self.supervisor.published(time.monotonic_ns())
         else:
             self._clock_started = True
             self._start_timer.cancel()
@@ -317,15 +305,16 @@ class ArmSimNode(Node):
 
     def plant_status(self, complete=False):
         """The plant's counters since the start, keyed by graph.PLANT_STATUS_LABELS."""
-        drive = self.plant.drive
+        drive, supervisor = self.plant.drive, self.supervisor
         return {
             'samples': float(self.plant.step_index),
             'rejected_commands': float(self.rejected_commands),
             'limited_commands': float(drive.limited_commands if drive else 0),
             'stray_commands': float(self.stray_commands),
-            'watchdog_samples': float(self._watchdog_samples),
+            'watchdog_samples': float(supervisor.watchdog_samples if supervisor else 0),
             'out_of_range_samples': float(drive.out_of_range_samples if drive else 0),
-            'watchdog_from_start': float(self._watchdog_from_start),
+            'watchdog_from_start': float(supervisor.watchdog_from_start if supervisor
+                                         else False),
             'complete': float(complete),
         }
 
@@ -381,21 +370,12 @@ class ArmSimNode(Node):
         if sample > k:
             self._refuse_stray(command, f'stamped for sample {sample}, not yet published')
             return
-        now = time.monotonic_ns()
-        self._latest = command
-        self._latest_ns = now
-        if not self._clock_started:
-            if sample == 0:
-                self._answered = True
-                self._latencies.add(now - self._published_ns)
-                self._publish_evaluation()
-                self._start_clock()
-            return
-        self._commands_since_start += 1
-        if sample == k and not self._answered:
-            self._answered = True
-            self._latencies.add(now - self._published_ns)
+        supervisor = self.supervisor
+        started = supervisor.started
+        if supervisor.command(sample, k, command, time.monotonic_ns()):
             self._publish_evaluation()
+        if not started and supervisor.started:
+            self._start_clock()
 
     def _lose_pairing(self, sample):
         """Lockstep: a command for another sample; the run cannot stay paired, it fails."""
@@ -411,40 +391,20 @@ class ArmSimNode(Node):
     def _on_tick(self):
         if self.finished.done():
             return
-        now = time.monotonic_ns()
-        if self._last_tick_ns is not None:
-            late = (now - self._last_tick_ns) / self.period_ns
-            if late >= 1.5:
-                self._periods_missed += int(round(late)) - 1
-        self._last_tick_ns = now
-        if self._latest is not None and now - self._latest_ns <= self._command_timeout_ns:
-            if self._watchdog_active:
-                self._watchdog_active = False
-                # commands came after all (a late second command under load): the held
-                # samples still count in watchdog_samples, but it did not hold for good
-                self._watchdog_from_start = False
-                self.get_logger().info('commands are back; watchdog released')
-            command = self._latest
-            self._in_time_count += self._answered
-            self._age_max_ns = max(self._age_max_ns, now - self._latest_ns)
-        else:
-            if not self._watchdog_active:
-                if self._commands_since_start == 0:
-                    # The controller answered sample 0 and never again: say so, loudly.
-                    self._watchdog_from_start = True
-                    self.get_logger().error(
-                        f'no command from {graph.NODE_CONTROLLER} after the one for sample 0:'
-                        ' the watchdog holds 0 V from the start of the run')
-                else:
-                    self.get_logger().warning(
-                        'no valid command for longer than command_timeout: applying 0 V')
-            self._watchdog_active = True
-            self._watchdog_samples += 1
-            command = np.zeros(self.joint_count)
-        self._answered = False
+        command, event = self.supervisor.tick(time.monotonic_ns())
+        if event == RELEASED:
+            self.get_logger().info('commands are back; watchdog released')
+        elif event == ENGAGED_FROM_START:
+            # The controller answered sample 0 and never again: say so, loudly.
+            self.get_logger().error(
+                f'no command from {graph.NODE_CONTROLLER} after the one for sample 0:'
+                ' the watchdog holds 0 V from the start of the run')
+        elif event == ENGAGED:
+            self.get_logger().warning(
+                'no valid command for longer than command_timeout: applying 0 V')
         self._publish_evaluation()
         running = self._advance(command)
-        self._published_ns = time.monotonic_ns()
+        self.supervisor.published(time.monotonic_ns())
         if not running or self.plant.step_index % self._stats_period_steps == 0:
             self._publish_statistics()
         if not running:
@@ -454,22 +414,8 @@ class ArmSimNode(Node):
 
     def loop_statistics(self):
         """Realtime loop figures since the start, keyed by LOOP_STATISTICS_LABELS."""
-        samples = self.plant.step_index
-        latencies = self._latencies
         wall = (time.monotonic_ns() - self._run_start_ns) * 1e-9
-        return {
-            'samples': float(samples),
-            'mean_rate_hz': samples / wall if wall > 0 else 0.0,
-            'periods_missed': float(self._periods_missed),
-            'command_in_time_ratio': self._in_time_count / samples if samples else 0.0,
-            'latency_p50_s': latencies.quantile(0.5) * 1e-9,
-            'latency_p99_s': latencies.quantile(0.99) * 1e-9,
-            'latency_max_s': (latencies.max_ns * 1e-9 if latencies.count
-                              else float('nan')),
-            'command_age_max_s': self._age_max_ns * 1e-9,
-            'watchdog_samples': float(self._watchdog_samples),
-            'rejected_commands': float(self.rejected_commands),
-        }
+        return self.supervisor.statistics(self.plant.step_index, wall, self.rejected_commands)
 
     def _publish_statistics(self):
         stats = self.loop_statistics()
