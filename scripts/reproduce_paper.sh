@@ -7,9 +7,13 @@
 #                              [--scenarios "paper_sim exp1_circle ..."] [--realistic]
 #
 # --realistic adds the comparisons under the realistic profile (docs/experiments.md, "Under
-# the realistic profile"): offline sweeps of paper_sim_realistic's frozen gains over seeds
-# 0-9 and the ABSMC ablation, into DIR/realistic/paper_sim (about 10 min of CPU). The
-# tuning that froze those gains (about 15 min of CPU) is not rerun; its command:
+# the realistic profile"), offline sweeps over seeds 0-9 with their tables: paper_sim's
+# frozen gains, the ABSMC ablation (DIR/realistic/paper_sim) and the adaptive Delta3
+# (DIR/realistic/adaptive, seeds 0-4), about 10 min of CPU; the dual-arm twins with their
+# shipped gains, ABSMC + NDO and PID + RC: exp1_circle, exp2_disturbance (disturbed and
+# undisturbed) and exp3_box (DIR/realistic/<scenario>), 80 runs, about 25 min of CPU more.
+# Each table is DIR/realistic/<name>/tables.md, and index.md shows them. The tuning that
+# froze paper_sim's gains (about 15 min of CPU) is not rerun; its command:
 #   ros2 run absmc_bringup tune docs/tuning/paper_sim_realistic.yaml --out DIR/tuning
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -85,6 +89,37 @@ if [ "$realistic" = 1 ]; then
       "$sweeps/results_ablation.csv" > "$sweeps/tables.md"; } \
     > "$out/realistic.log" 2>&1 || { echo "reproduce_paper: realistic sweeps failed (see $out/realistic.log)" >&2; failed=1; }
   [ -f "$sweeps/tables.md" ] && { echo '## Under the realistic profile (paper_sim, seeds 0-9)'; echo; cat "$sweeps/tables.md"; echo; } >> "$index"
+  mm() { for m in "$@"; do printf -- '--metric per_arm.%s@1e3 ' "$m"; done; }
+  tol='experiment.recovery_tolerance=0.0005'
+  # name, spec, then realistic_tables' arguments (the commands of docs/experiments.md)
+  # shellcheck disable=SC2046
+  for entry in \
+      "adaptive|adaptive_paper_sim_realistic.yaml|" \
+      "exp1_circle|eval_exp1_circle_realistic.yaml|$(mm left.ee_rms_error_m right.ee_rms_error_m left.ee_max_error_m right.ee_max_error_m)" \
+      "exp2_disturbance|eval_exp2_disturbance_realistic.yaml|--worst $(mm left.ee_peak_error_disturbed_m) --metric per_arm.left.recovery_time_max_s $(mm left.ee_rms_error_m right.ee_rms_error_m right.ee_max_error_m)" \
+      "exp3_box|eval_exp3_box_realistic.yaml|--worst $(mm left.waypoint_error_max_m right.waypoint_error_max_m left.ee_rms_error_m right.ee_rms_error_m) --metric box.wrist_force_z_sum_mean_n --metric box.wrist_force_z_sum_deviation_max_n --metric box.wrist_force_z_share_max"; do
+    IFS='|' read -r name spec arguments <<< "$entry"
+    ratios=()
+    case "$name" in
+      exp1_circle) ratios=(--ratio pid_rc absmc per_arm.left.ee_rms_error_m
+                           --ratio pid_rc absmc per_arm.right.ee_rms_error_m) ;;
+      exp2_disturbance) for c in absmc pid_rc; do
+                          for m in right.ee_rms_error_m right.ee_max_error_m \
+                              left.ee_peak_error_disturbed_m; do
+                            ratios+=(--ratio "$c, $tol" "$c, $tol, arm_sim.disturbances=[]" "per_arm.$m")
+                          done
+                        done
+                        ratios+=(--ratio "pid_rc, $tol" "absmc, $tol" per_arm.left.ee_peak_error_disturbed_m) ;;
+    esac
+    sweeps="$out/realistic/$name"
+    echo "reproduce_paper: realistic $name (offline sweep)" >&2
+    # shellcheck disable=SC2086
+    { ros2 run absmc_bringup sweep "$root/docs/tuning/$spec" --out "$sweeps" \
+      && python "$root/scripts/realistic_tables.py" "$sweeps/results.csv" $arguments \
+        "${ratios[@]}" > "$sweeps/tables.md"; } >> "$out/realistic.log" 2>&1 \
+      || { echo "reproduce_paper: realistic $name failed (see $out/realistic.log)" >&2; failed=1; }
+    [ -f "$sweeps/tables.md" ] && { echo "## Under the realistic profile ($name)"; echo; cat "$sweeps/tables.md"; echo; } >> "$index"
+  done
 fi
 # The summary first: one row per scenario and controller, from every run's metrics.json.
 python "$root/scripts/results_summary.py" "$out" > "$out/summary.md"
