@@ -111,7 +111,7 @@ def bag_document(data, trace, evaluation_start, scenario_name, uses_observer=Non
 
     Parameters
     ----------
-    data : absmc_analysis.bag_reader.BagData
+    data : absmc_analysis.bag_decode.BagData
         The bag, read with BAG_METRICS_TOPICS.
     trace : Trace
         ``read_trace`` of it.

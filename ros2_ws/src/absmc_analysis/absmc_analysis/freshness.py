@@ -28,7 +28,7 @@ def command_freshness(data):
 
     Parameters
     ----------
-    data : absmc_analysis.bag_reader.BagData
+    data : absmc_analysis.bag_decode.BagData
         A bag with /joint_states, /motor_states, /reference (one message per sample), the
         commands and the controller's diagnostics.
 

@@ -38,7 +38,7 @@ def parameter_changes(data, sample_period):
 
     Parameters
     ----------
-    data : absmc_analysis.bag_reader.BagData
+    data : absmc_analysis.bag_decode.BagData
         A bag read with TOPIC_PARAMETER_CHANGES among its topics.
     sample_period : float
         Ts in s, to name the sample of each change.

@@ -102,7 +102,7 @@ class Run:
         Ts in s as recorded (recorder account or results metrics.json), else None.
     document : dict or None
         The results directory's metrics.json, when there is one.
-    bag : absmc_analysis.bag_reader.BagData or None
+    bag : absmc_analysis.bag_decode.BagData or None
         The decoded topics, for a bag (the applied voltages of /motor_states, ...).
     warnings : list of str
         What the reader warned about (truncated bag, cut samples, ...).

@@ -10,7 +10,7 @@ import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 
-from absmc_analysis import bag_reader
+from absmc_analysis import bag_files
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 Time = STORE.types['builtin_interfaces/msg/Time']
@@ -123,7 +123,7 @@ def write_bag(path, run, counts=None, skip=None, topics=TOPICS, recorder=None):
         connections = {topic: writer.add_connection(topic, msgtype, typestore=STORE)
                        for topic, msgtype in topics.items()}
         if recorder is not None:
-            writer.set_custom_data(bag_reader.RECORDER_INFO_KEY, json.dumps(recorder))
+            writer.set_custom_data(bag_files.RECORDER_INFO_KEY, json.dumps(recorder))
         for i in range(k):
             for topic, message in sample_messages(run, i).items():
                 if topic not in connections or i >= counts.get(topic, k) \

@@ -44,9 +44,9 @@ from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.storage_mcap import McapWriter, PendingChunk
 from rosbags.typesys import get_typestore, Stores
 
+from absmc_analysis.bag_files import RECORDER_INFO_KEY  # the reader's: one definition
 from absmc_bringup.errors import BringupError
 
-RECORDER_INFO_KEY = 'absmc.recorder'
 TIMESTAMP_MODES = ('sample', 'receive')
 BAG_VERSION = 9
 

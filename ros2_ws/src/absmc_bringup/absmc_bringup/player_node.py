@@ -6,7 +6,7 @@ Usage::
         [--loop] [--delay S] [--max-gap S]
 
 BAG is a rosbag2 directory (MCAP storage, as the recorder writes it), its metadata.yaml or
-a bare .mcap file; it is read without ROS (:func:`absmc_analysis.bag_reader.open_bag`
+a bare .mcap file; it is read without ROS (:func:`absmc_analysis.bag_files.open_bag`
 locates the files, the ``mcap`` library streams them). Every message is published again as
 the CDR bytes recorded (rclpy publishers accept serialized bytes), so nothing is decoded:
 
@@ -32,7 +32,7 @@ again at the end (the log-time base restarts). The node finishes after the last 
 (exit code 0); SIGINT or SIGTERM stops it cleanly; a bad bag or option is one line
 ``player: error: ...`` with exit code 2.
 
-A damaged bag is read as ``report`` reads it (:class:`absmc_analysis.bag_reader.
+A damaged bag is read as ``report`` reads it (:class:`absmc_analysis.bag_files.
 MessageStream`): a file cut or corrupt after some messages plays the messages before the
 damage, then prints ``player: warning: ...`` with the messages played (and the count
 metadata.yaml lists, when there is one) and exits 0, as report analyses such a bag with a
@@ -112,7 +112,7 @@ def _channels(path):
 
 def _scan_channels(source):
     """The channels of a bag without a summary (a recorder killed): a full pass."""
-    from absmc_analysis.bag_reader import MessageStream
+    from absmc_analysis.bag_files import MessageStream
     result = {}
     for schema, channel, _ in MessageStream(source):   # ends at the damage, if any
         if channel.topic not in result:
@@ -139,7 +139,7 @@ class RecordedBag:
     """
 
     def __init__(self, path, topics=None):
-        from absmc_analysis.bag_reader import open_bag
+        from absmc_analysis.bag_files import open_bag
         try:
             self.source = open_bag(path)
         except AbsmcError as error:
@@ -172,9 +172,9 @@ class RecordedBag:
 
         A truncated or corrupt file ends the stream at the damage (what was read is
         played); :meth:`account` then says so. Read by bag_reader's
-        :class:`~absmc_analysis.bag_reader.MessageStream`, as report reads a bag.
+        :class:`~absmc_analysis.bag_files.MessageStream`, as report reads a bag.
         """
-        from absmc_analysis.bag_reader import MessageStream
+        from absmc_analysis.bag_files import MessageStream
         self.stream = MessageStream(self.source, list(self.topics))
         for _, channel, message in self.stream:
             yield channel.topic, message.log_time, bytes(message.data)

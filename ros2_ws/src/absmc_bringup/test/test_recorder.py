@@ -21,7 +21,6 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
 import yaml
 
-from absmc_analysis import bag_reader
 from absmc_analysis.bag_reader import read_bag
 from absmc_bringup import bag_writer
 from absmc_bringup.bag_writer import BagRecording, BagWriteError, qos_from_fields
@@ -51,10 +50,6 @@ def array_bytes(values):
     Layout = STORE.types['std_msgs/msg/MultiArrayLayout']
     return serialize('std_msgs/msg/Float64MultiArray', layout=Layout(dim=[], data_offset=0),
                      data=np.asarray(values, float))
-
-
-def test_recorder_info_key_is_the_readers():
-    assert bag_writer.RECORDER_INFO_KEY == bag_reader.RECORDER_INFO_KEY
 
 
 def test_qos_from_fields_maps_names_and_infinite_durations():
