@@ -35,8 +35,8 @@ from std_msgs.msg import Float64MultiArray
 
 from absmc_common import graph
 from absmc_common.cdr import ClockEncoder, JointStateEncoder, MultiArrayEncoder
-from absmc_common.ros_messages import GRAPH_QOS
-from absmc_common.sim_time import share_sim_time
+from absmc_ros.ros_messages import GRAPH_QOS
+from absmc_ros.sim_time import share_sim_time
 
 PERIOD_NS = 1_000_000
 ONE_JOINT = (('joint', 1),)
@@ -233,7 +233,7 @@ def main(argv=None):
     print('| mode | recorder subscriptions | /clock subscriptions | steps/s | CPU per step (us) '
           '| command in time |')
     print('|---|---|---|---|---|---|')
-    # The container's configuration (one raw /clock subscription, absmc_common.sim_time)
+    # The container's configuration (one raw /clock subscription, absmc_ros.sim_time)
     # with and without the recorder, then rclpy's default of one per node on sim time.
     for mode in ('lockstep', 'realtime'):
         for record, shared in ((False, True), (True, True), (True, False)):

@@ -60,7 +60,7 @@ def publisher(count):
     from rclpy.task import Future
     from std_msgs.msg import Float64MultiArray
 
-    from absmc_common.ros_messages import GRAPH_QOS
+    from absmc_ros.ros_messages import GRAPH_QOS
     rclpy.init()
     node = rclpy.create_node('bench_wakeup_publisher')
     executor = EventsExecutor()
@@ -88,7 +88,7 @@ def dds_delivery():
     from rclpy.task import Future
     from std_msgs.msg import Float64MultiArray
 
-    from absmc_common.ros_messages import GRAPH_QOS
+    from absmc_ros.ros_messages import GRAPH_QOS
     rclpy.init()
     node = rclpy.create_node('bench_wakeup_subscriber')
     executor = EventsExecutor()

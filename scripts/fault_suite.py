@@ -139,7 +139,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 from absmc_common import graph
 from absmc_common.cdr import ClockDecoder
-from absmc_common.ros_messages import GRAPH_QOS
+from absmc_ros.ros_messages import GRAPH_QOS
 
 sample, data = int(sys.argv[1]), json.loads(sys.argv[2])
 rclpy.init()

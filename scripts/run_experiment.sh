@@ -99,7 +99,7 @@ fi
 # Each node runs in a session (and process group) of its own, led by its `ros2 run`: the
 # group is what must be gone when the node is stopped, whatever happened to `ros2 run`. With
 # setpriv, `ros2 run` gets SIGTERM (a stop it forwards) if this script dies without stopping
-# it; a node gets SIGTERM if its `ros2 run` dies (absmc_common.ros_node.stop_with_parent).
+# it; a node gets SIGTERM if its `ros2 run` dies (absmc_ros.ros_node.stop_with_parent).
 supervise=(setsid)
 if command -v setpriv > /dev/null; then
   supervise+=(setpriv --pdeathsig TERM)

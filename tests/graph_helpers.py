@@ -58,7 +58,7 @@ class Collector:
         from std_msgs.msg import Float64MultiArray
 
         from absmc_common import graph
-        from absmc_common.ros_messages import GRAPH_QOS, stamp_to_ns
+        from absmc_ros.ros_messages import GRAPH_QOS, stamp_to_ns
 
         self.stamps = []
         self.positions = []

@@ -200,7 +200,7 @@ def _wait_for_clock(samples, timeout):
     from rclpy.experimental import EventsExecutor
     from rosgraph_msgs.msg import Clock
 
-    from absmc_common.ros_messages import GRAPH_QOS, stamp_to_ns
+    from absmc_ros.ros_messages import GRAPH_QOS, stamp_to_ns
 
     rclpy.init()
     node = rclpy.create_node('netns_clock_probe')

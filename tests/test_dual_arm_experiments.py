@@ -409,8 +409,8 @@ def test_graph_publishes_poses_and_wrenches_as_offline(tmp_path):
     from rclpy.experimental import EventsExecutor
 
     from absmc_bringup.prepare import prepare
-    from absmc_common.ros_messages import GRAPH_QOS, stamp_to_ns
     from absmc_controller.controller_node import ControllerNode
+    from absmc_ros.ros_messages import GRAPH_QOS, stamp_to_ns
     from arm_sim.arm_sim_node import ArmSimNode
     from ndo_observer.ndo_node import NdoNode
     from trajectory_gen.trajectory_node import TrajectoryNode

@@ -59,7 +59,7 @@ def test_running_plant_rejects_bad_commands(tmp_path):
 
     from absmc_common import graph
     from absmc_common.cdr import CommandEncoder
-    from absmc_common.ros_messages import GRAPH_QOS
+    from absmc_ros.ros_messages import GRAPH_QOS
     from arm_sim.arm_sim_node import ArmSimNode
 
     scenario = prepare('paper_sim', tmp_path)
@@ -114,7 +114,7 @@ def test_realtime_watchdog_applies_zero_volts_and_releases(tmp_path):
 
     from absmc_common import graph
     from absmc_common.cdr import CommandEncoder
-    from absmc_common.ros_messages import GRAPH_QOS
+    from absmc_ros.ros_messages import GRAPH_QOS
     from arm_sim.arm_sim_node import ArmSimNode
 
     scenario = prepare('paper_sim', tmp_path, mode='realtime')

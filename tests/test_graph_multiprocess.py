@@ -22,9 +22,9 @@ import yaml
 from absmc_analysis.bag_reader import read_trace
 from absmc_bringup import offline
 from absmc_common.cdr import ClockDecoder
-from absmc_common.ros_messages import GRAPH_QOS
 from absmc_controller.controllers import CONTROLLER_TYPES
 from absmc_experiment.scenario import Scenario
+from absmc_ros.ros_messages import GRAPH_QOS
 from graph_helpers import subprocess_environment
 
 # Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out), except for

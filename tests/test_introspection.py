@@ -20,7 +20,7 @@ from rosgraph_msgs.msg import Clock
 import yaml
 
 from absmc_common.cdr import ClockDecoder
-from absmc_common.ros_messages import GRAPH_QOS
+from absmc_ros.ros_messages import GRAPH_QOS
 from graph_helpers import subprocess_environment
 
 # Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).

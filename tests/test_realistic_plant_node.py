@@ -23,8 +23,8 @@ def _run(params_file, timeout_s=120.0):
     from std_msgs.msg import Float64MultiArray
 
     from absmc_common import graph
-    from absmc_common.ros_messages import GRAPH_QOS
     from absmc_controller.controller_node import ControllerNode
+    from absmc_ros.ros_messages import GRAPH_QOS
     from arm_sim.arm_sim_node import ArmSimNode
     from ndo_observer.ndo_node import NdoNode
     from trajectory_gen.trajectory_node import TrajectoryNode

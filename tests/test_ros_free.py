@@ -1,9 +1,11 @@
-"""The experiment vocabulary and the analysis work without rclpy.
+"""The ROS-free packages work without rclpy.
 
-absmc_experiment (scenarios, realism) and absmc_analysis (metrics, bags, reports) are used on
-machines without a ROS client library: every module of both is imported, and a scenario is
-loaded and its cores built, in a fresh interpreter where a ``sys.meta_path`` finder makes
-``rclpy`` unimportable. absmc_experiment imports rclpy nowhere, not even inside a function.
+absmc_common (the ROS-free core; its ROS side is absmc_ros), dual_arm_description (the
+robot), absmc_experiment (scenarios, realism) and absmc_analysis (metrics, bags, reports) are
+used on machines without a ROS client library: every module of each is imported, and a
+scenario is loaded and its cores built, in a fresh interpreter where a ``sys.meta_path``
+finder makes ``rclpy`` unimportable. absmc_experiment imports rclpy nowhere, not even inside
+a function.
 """
 
 import ast
@@ -59,7 +61,8 @@ def import_without_rclpy(names):
                           text=True, timeout=300, cwd=ROOT)
 
 
-@pytest.mark.parametrize('package', ['absmc_experiment', 'absmc_analysis', 'dual_arm_description'])
+@pytest.mark.parametrize('package', ['absmc_common', 'dual_arm_description', 'absmc_experiment',
+                                     'absmc_analysis'])
 def test_every_module_imports_without_rclpy(package):
     names = modules(package)
     assert len(names) > 2
@@ -69,7 +72,7 @@ def test_every_module_imports_without_rclpy(package):
 
 
 def test_the_check_fails_on_a_module_that_needs_rclpy():
-    result = import_without_rclpy(['absmc_common.ros_node'])
+    result = import_without_rclpy(['absmc_ros.ros_node'])
     assert result.returncode != 0
     assert 'rclpy is unimportable here' in result.stderr
 

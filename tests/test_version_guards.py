@@ -1,6 +1,6 @@
 """Private APIs of pinned libraries: a change fails loudly, naming the pinned version.
 
-absmc_common.sim_time uses rclpy's ``Node._time_source``; absmc_bringup.bag_writer writes
+absmc_ros.sim_time uses rclpy's ``Node._time_source``; absmc_bringup.bag_writer writes
 into rosbags' McapWriter state. Both check what they use; these tests pin the versions
 and show that the checks fail with a message that names them.
 """
@@ -17,7 +17,7 @@ from rosbags.rosbag2.storage_mcap import McapWriter
 
 from absmc_bringup.bag_writer import BagWriteError, check_mcap_writer_api, PINNED_ROSBAGS
 from absmc_common.errors import AbsmcError
-from absmc_common.sim_time import PINNED_RCLPY, time_source
+from absmc_ros.sim_time import PINNED_RCLPY, time_source
 
 ROOT = Path(__file__).resolve().parents[1]
 

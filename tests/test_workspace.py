@@ -23,6 +23,7 @@ ENTRY_POINTS = {
     'absmc_analysis': {},
     'absmc_experiment': {},
     'dual_arm_description': {},
+    'absmc_ros': {},
 }
 
 

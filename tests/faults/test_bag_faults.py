@@ -27,8 +27,8 @@ from absmc_analysis.bag_reader import read_trace
 from absmc_analysis.errors import AnalysisError
 from absmc_bringup import offline
 from absmc_common import graph
-from absmc_common.ros_messages import GRAPH_QOS
 from absmc_experiment.scenario import Scenario
+from absmc_ros.ros_messages import GRAPH_QOS
 from graph_helpers import subprocess_environment
 
 ROOT = Path(__file__).resolve().parents[2]

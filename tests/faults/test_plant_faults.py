@@ -31,7 +31,7 @@ class StatusCollector:
         from std_msgs.msg import Float64MultiArray
 
         from absmc_common import graph
-        from absmc_common.ros_messages import GRAPH_QOS
+        from absmc_ros.ros_messages import GRAPH_QOS
 
         self.messages = []
         labels = graph.PLANT_STATUS_LABELS
@@ -98,7 +98,7 @@ def test_stray_command_mid_lockstep_run_is_refused(tmp_path):
     from std_msgs.msg import Float64MultiArray
 
     from absmc_common import graph
-    from absmc_common.ros_messages import GRAPH_QOS
+    from absmc_ros.ros_messages import GRAPH_QOS
 
     scenario = prepare('paper_sim', tmp_path).with_overrides({'arm_sim': {'duration': 2.0}})
     params = scenario.write_parameter_file(tmp_path / 'params.yaml')
@@ -140,7 +140,7 @@ def _commander(period_ns, command, stamped=True):
 
         from absmc_common import graph
         from absmc_common.cdr import CommandEncoder, JointStateDecoder
-        from absmc_common.ros_messages import GRAPH_QOS
+        from absmc_ros.ros_messages import GRAPH_QOS
 
         name = graph.NODE_CONTROLLER if stamped else 'voltage_probe'
         node = rclpy.create_node(name, context=context)
@@ -167,7 +167,7 @@ def _late_commander(period_ns, silent_until):
 
         from absmc_common import graph
         from absmc_common.cdr import CommandEncoder, JointStateDecoder
-        from absmc_common.ros_messages import GRAPH_QOS
+        from absmc_ros.ros_messages import GRAPH_QOS
 
         node = rclpy.create_node(graph.NODE_CONTROLLER, context=context)
         publisher = node.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS, GRAPH_QOS)

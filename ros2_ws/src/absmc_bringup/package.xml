@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>absmc_common</exec_depend>
+  <exec_depend>absmc_ros</exec_depend>
   <exec_depend>absmc_experiment</exec_depend>
   <exec_depend>dual_arm_description</exec_depend>
   <exec_depend>arm_sim</exec_depend>

@@ -3,18 +3,18 @@
 <package format="3">
   <name>absmc_common</name>
   <version>0.1.0</version>
-  <description>Shared core of the ABSMC graph: parameters, timing, motor model, messages.</description>
+  <description>ROS-free core shared by every package: parameters, timing, motor model, codecs.</description>
   <maintainer email="absmc-maintainers@example.com">ABSMC maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
-  <exec_depend>builtin_interfaces</exec_depend>
+  <!-- ROS-free: the ROS side is absmc_ros (tests/test_ros_free.py) -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <!-- the codecs are checked against rclpy's own serialization -->
+  <test_depend>rclpy</test_depend>
+  <test_depend>rosgraph_msgs</test_depend>
+  <test_depend>std_msgs</test_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>sensor_msgs</test_depend>
   <!-- rosdep's convention for a PyPI-only library (installed from requirements.txt) -->

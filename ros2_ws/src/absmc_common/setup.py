@@ -16,7 +16,7 @@ setup(
     zip_safe=True,
     maintainer='ABSMC maintainers',
     maintainer_email='absmc-maintainers@example.com',
-    description='Shared core of the ABSMC graph: parameters, timing, motor model, messages.',
+    description='ROS-free core shared by every package: parameters, timing, motor model, codecs.',
     license='Apache-2.0',
     extras_require={'test': ['pytest']},
     entry_points={

@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>absmc_common</exec_depend>
+  <exec_depend>absmc_ros</exec_depend>
   <!-- the dual arm's URDF, limits, postures and motor table -->
   <exec_depend>dual_arm_description</exec_depend>
   <exec_depend>rclpy</exec_depend>

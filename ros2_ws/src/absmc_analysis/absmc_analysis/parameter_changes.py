@@ -1,7 +1,7 @@
 """The parameter changes a run's bag recorded: what changed, on which node, from which sample.
 
 The controller and observer nodes publish on absmc_common.graph.TOPIC_PARAMETER_CHANGES
-(rcl_interfaces/msg/ParameterEvent; absmc_common.ros_parameters.ParameterChanges): once at
+(rcl_interfaces/msg/ParameterEvent; absmc_ros.ros_parameters.ParameterChanges): once at
 start their settable parameters as ``new_parameters`` (stamp 0), then each accepted
 ``ros2 param set`` as ``changed_parameters`` stamped with t_k of the first sample computed
 with the new value. The old value of a change is the node's previous value of that

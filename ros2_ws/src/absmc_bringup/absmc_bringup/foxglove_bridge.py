@@ -47,8 +47,8 @@ from absmc_bringup.errors import BringupError
 from absmc_bringup.live_view import MESSAGE_ENCODING, ros2msg_schema, SCHEMA_ENCODING
 from absmc_bringup.live_view import Throttle, topic_rates
 from absmc_common.parameters import Param
-from absmc_common.ros_node import run_node
-from absmc_common.ros_parameters import declare_parameters
+from absmc_ros.ros_node import run_node
+from absmc_ros.ros_parameters import declare_parameters
 
 NODE_NAME = 'foxglove_bridge'
 

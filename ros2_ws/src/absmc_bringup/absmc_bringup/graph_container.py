@@ -5,7 +5,7 @@ the process layout: messages between co-located nodes still go through DDS, but 
 hands them over in the publishing thread (intra-process), so no process has to be woken up
 and scheduled per message, which is what limits five Python processes at 1 kHz on two cores
 (see docs/benchmarks.md), and the nodes on sim time share one /clock subscription
-(absmc_common.sim_time). The recorder can join them (``recorder`` in ``--nodes``), as
+(absmc_ros.sim_time). The recorder can join them (``recorder`` in ``--nodes``), as
 rosbag2's recorder component does, and then records without any inter-process traffic::
 
     ros2 run absmc_bringup graph_container --nodes recorder,ndo_observer,trajectory_gen,\\
@@ -22,7 +22,7 @@ import sys
 from rclpy.utilities import remove_ros_args
 
 from absmc_common import graph
-from absmc_common.ros_node import run_nodes
+from absmc_ros.ros_node import run_nodes
 
 
 def _node_classes():

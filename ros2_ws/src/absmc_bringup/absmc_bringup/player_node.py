@@ -56,7 +56,7 @@ from rclpy.task import Future
 
 from absmc_bringup.errors import BringupError
 from absmc_common.errors import AbsmcError
-from absmc_common.ros_node import make_executor
+from absmc_ros.ros_node import make_executor
 
 PROG = 'player'
 DEFAULT_DEPTH = 100
@@ -432,7 +432,7 @@ def main(args=None):
         executor = make_executor()
         executor.add_node(node)
         start = time.monotonic()
-        # Short spins, as absmc_common.ros_node.run_node: a signal is noticed within 0.2 s.
+        # Short spins, as absmc_ros.ros_node.run_node: a signal is noticed within 0.2 s.
         while rclpy.ok() and not node.finished.done():
             executor.spin_until_future_complete(node.finished, timeout_sec=0.2)
         if node.finished.done():

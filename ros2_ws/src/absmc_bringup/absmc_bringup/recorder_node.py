@@ -26,7 +26,7 @@ for): arm_sim's ``wait_for_subscribers`` counts /joint_states subscribers, so a 
 run starts only when the recorder is subscribed to every topic, and no topic misses the
 start of the run.
 
-The node runs on rclpy's EventsExecutor (absmc_common.ros_node.make_executor), spun in
+The node runs on rclpy's EventsExecutor (absmc_ros.ros_node.make_executor), spun in
 0.1 s slices; every message is written in its callback (a few microseconds: no queue or
 thread), or, with ``batch_topic``, kept and written when that topic's message arrives (at
 most MAX_BATCH kept), which scripts/run_experiment.sh uses when the recorder shares the
@@ -58,9 +58,9 @@ from absmc_bringup.bag_writer import TIMESTAMP_MODES
 from absmc_common import graph
 from absmc_common.errors import AbsmcError
 from absmc_common.parameters import Param, ParameterError
-from absmc_common.ros_node import enable_stack_dumps, make_executor, stop_with_parent
-from absmc_common.ros_node import StopRequest
-from absmc_common.ros_parameters import declare_parameters
+from absmc_ros.ros_node import enable_stack_dumps, make_executor, stop_with_parent
+from absmc_ros.ros_node import StopRequest
+from absmc_ros.ros_parameters import declare_parameters
 
 DEFAULT_TOPICS = [
     graph.TOPIC_CLOCK,
@@ -387,7 +387,7 @@ def spin_until_stopped(node, executor, stop):
     ----------
     node : RecorderNode
     executor : rclpy executor holding node
-    stop : absmc_common.ros_node.StopRequest
+    stop : absmc_ros.ros_node.StopRequest
     """
     never = Future()
     while rclpy.ok() and not stop.requested and node.failed is None:

@@ -92,7 +92,7 @@ PLANT_STATUS_LABELS = ('samples', 'rejected_commands', 'limited_commands', 'stra
                        'complete')
 
 # rcl_interfaces/msg/ParameterEvent, the changes of settable parameters (ros2 param set on a
-# running node; absmc_common.ros_parameters.ParameterChanges): as /parameter_events, but the
+# running node; absmc_ros.ros_parameters.ParameterChanges): as /parameter_events, but the
 # stamp is the sample time t_k of the first sample computed with the new values, and each
 # node's settable parameters are published once at start as new_parameters (stamp 0), so the
 # old value of a change is known. Transient local: a recorder that subscribes late gets both.

@@ -1,7 +1,7 @@
 """Parameter specifications shared by the nodes and the offline runner (ROS-free).
 
 Each package lists its parameters once, as :class:`Param` objects. A node declares them with
-ROS descriptors (see :mod:`absmc_common.ros_parameters`); the offline runner validates a
+ROS descriptors (see :mod:`absmc_ros.ros_parameters`); the offline runner validates a
 scenario file's node section against the same list. Both then call :func:`validate`, so a
 value is accepted or refused, with the same message, whichever way the scenario is run.
 
@@ -50,7 +50,7 @@ class Param:
         string_array``; needed when the default is an empty list.
     dynamic : bool
         Settable on a running node (``ros2 param set``), checked as at start-up, where the
-        node applies it (absmc_common.ros_parameters.accept_updates); read-only otherwise.
+        node applies it (absmc_ros.ros_parameters.accept_updates); read-only otherwise.
     """
 
     name: str

@@ -21,12 +21,12 @@ from absmc_common.cdr import CommandEncoder, JointStateDecoder, MultiArrayDecode
 from absmc_common.cdr import MultiArrayEncoder
 from absmc_common.errors import AbsmcError
 from absmc_common.parameters import ParameterError, per_joint
-from absmc_common.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
-from absmc_common.ros_node import run_node
-from absmc_common.ros_parameters import accept_updates, declare_parameters, ParameterChanges
 from absmc_common.sync import SampleAligner
 from absmc_common.timing import period_to_ns
 from absmc_controller.controllers import build_controller, PARAMETERS
+from absmc_ros.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
+from absmc_ros.ros_node import run_node
+from absmc_ros.ros_parameters import accept_updates, declare_parameters, ParameterChanges
 
 
 class ControllerNode(Node):

@@ -40,10 +40,10 @@ from absmc_common import graph
 from absmc_common.cdr import ClockEncoder, CommandDecoder, JointStateEncoder
 from absmc_common.cdr import MultiArrayEncoder, PoseStampedEncoder, WrenchStampedEncoder
 from absmc_common.errors import AbsmcError
-from absmc_common.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
-from absmc_common.ros_node import run_node
-from absmc_common.ros_parameters import declare_parameters
 from absmc_common.timing import period_to_ns
+from absmc_ros.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
+from absmc_ros.ros_node import run_node
+from absmc_ros.ros_parameters import declare_parameters
 from arm_sim.config import build_plant, PARAMETERS
 from arm_sim.supervisor import ENGAGED, ENGAGED_FROM_START, RealtimeSupervisor, RELEASED
 

@@ -16,11 +16,11 @@ from absmc_common import graph
 from absmc_common.cdr import JointStateDecoder, MultiArrayDecoder, MultiArrayEncoder
 from absmc_common.errors import AbsmcError
 from absmc_common.parameters import ParameterError, per_joint
-from absmc_common.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
-from absmc_common.ros_node import run_node
-from absmc_common.ros_parameters import accept_updates, declare_parameters, ParameterChanges
 from absmc_common.sync import SampleAligner
 from absmc_common.timing import period_to_ns
+from absmc_ros.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
+from absmc_ros.ros_node import run_node
+from absmc_ros.ros_parameters import accept_updates, declare_parameters, ParameterChanges
 from ndo_observer.observer import build_observer, PARAMETERS
 from ndo_observer.registry import parameter_prefix, REGISTRY
 

@@ -12,10 +12,10 @@ from std_msgs.msg import Float64MultiArray
 from absmc_common import graph
 from absmc_common.cdr import ClockDecoder, MultiArrayEncoder
 from absmc_common.errors import AbsmcError
-from absmc_common.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
-from absmc_common.ros_node import run_node
-from absmc_common.ros_parameters import declare_parameters
 from absmc_common.timing import ns_to_s
+from absmc_ros.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
+from absmc_ros.ros_node import run_node
+from absmc_ros.ros_parameters import declare_parameters
 from trajectory_gen.trajectories import build_trajectory, PARAMETERS
 
 

@@ -14,7 +14,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from absmc_common.errors import AbsmcError
-from absmc_common.sim_time import share_sim_time
+from absmc_ros.sim_time import share_sim_time
 
 
 DRAIN_TIME = 0.2  # s spun after the last node finishes, for messages still queued
@@ -108,7 +108,7 @@ def run_nodes(factories, args=None, label=None):
     """Create the nodes in order and spin them together until shutdown.
 
     The nodes on sim time share one raw /clock subscription
-    (:func:`absmc_common.sim_time.share_sim_time`). The run ends on SIGINT, SIGTERM (between
+    (:func:`absmc_ros.sim_time.share_sim_time`). The run ends on SIGINT, SIGTERM (between
     two callbacks, see :class:`StopRequest`) or external shutdown (exit code 0), or when the
     last node has a ``finished`` future and it completes (its result is the exit code). A
     configuration error (AbsmcError) at start-up is printed on one line: exit code 2.

@@ -1,4 +1,4 @@
-"""absmc_common.sim_time: one raw /clock subscription drives every node on sim time."""
+"""absmc_ros.sim_time: one raw /clock subscription drives every node on sim time."""
 
 import os
 import time
@@ -9,7 +9,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMessage
 
-from absmc_common.sim_time import share_sim_time
+from absmc_ros.sim_time import share_sim_time
 
 # Ports below the ephemeral range, apart from test_recorder's choice and env.sh's 42.
 _DOMAINS = [d for d in range(1, 100) if d != 42] + list(range(215, 233))

@@ -8,13 +8,13 @@ import time
 
 import pytest
 
-from absmc_common.ros_node import StopRequest
+from absmc_ros.ros_node import StopRequest
 
 # The stack of a process that sits in a C call (time.sleep here, an executor's wait in a
 # node): what scripts/run_experiment.sh leaves in the log of a node it has to kill.
 HANGING = """
 import sys, time
-from absmc_common.ros_node import enable_stack_dumps
+from absmc_ros.ros_node import enable_stack_dumps
 enable_stack_dumps()
 def wait_in_c():
     print('ready', flush=True)
@@ -44,7 +44,7 @@ BUSY_PUBLISHER = """
 import sys, time
 from std_msgs.msg import Float64MultiArray
 from rclpy.node import Node
-from absmc_common.ros_node import run_nodes
+from absmc_ros.ros_node import run_nodes
 
 class Busy(Node):
     def __init__(self):

@@ -15,6 +15,7 @@ from rosgraph_msgs.msg import Clock as ClockMessage
 
 from absmc_common.cdr import ClockDecoder
 from absmc_common.errors import AbsmcError
+from absmc_ros.errors import RosHelperError
 
 CLOCK_TOPIC = '/clock'
 # rclpy's TimeSource subscribes with this profile; the same keeps the same matching.
@@ -34,17 +35,17 @@ def time_source(node):
 
     Raises
     ------
-    AbsmcError
+    RosHelperError
         When the node has no TimeSource with ``ros_time_is_active`` and ``detach_node``.
     """
     source = getattr(node, '_time_source', None)
     missing = [name for name in _TIME_SOURCE_API if not hasattr(source, name)]
     if source is None or missing:
         from importlib.metadata import version
-        raise AbsmcError(
+        raise RosHelperError(
             f'rclpy {version("ros-jazzy-rclpy")}: Node._time_source '
             + ('is gone' if source is None else 'lacks ' + ', '.join(missing))
-            + f'; absmc_common.sim_time is written for rclpy {PINNED_RCLPY} (requirements.txt)')
+            + f'; absmc_ros.sim_time is written for rclpy {PINNED_RCLPY} (requirements.txt)')
     return source
 
 

@@ -1,0 +1,26 @@
+from setuptools import find_packages
+from setuptools import setup
+
+package_name = 'absmc_ros'
+
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='ABSMC maintainers',
+    maintainer_email='absmc-maintainers@example.com',
+    description='The ROS side of the nodes: lifecycle, parameter descriptors, QoS, sim time.',
+    license='Apache-2.0',
+    extras_require={'test': ['pytest']},
+    entry_points={
+        'console_scripts': [
+        ],
+    },
+)
