@@ -16,10 +16,17 @@ controller class itself by finite differences, exact for an affine map. ``--chec
 runs the same analysis on PidRepetitive and prints its Ms and |G*S| beside
 tune_pid_rc.LinearLoop's, to check the loop algebra.
 
+``--dual-arm --scenario exp1_circle``: the dual arm's envelope instead (docs/experiments.md,
+"Gains and how they were tuned", that of ABSMC + NDO and the PID there): per joint on its
+nominal model, Ms <= 2, stable with 0 and 1 extra sample of delay for a true inertia of
+0.5 to 2 times the nominal, the least |q/d2|(j 2 pi/5); a grid of 960 candidates (10 wc x
+12 wo x 8 wi), ranked per motor group and over every joint.
+
 Usage::
 
     python scripts/tune_adrc_ideal_issue14.py              # a few minutes
     python scripts/tune_adrc_ideal_issue14.py --gains 50,300,500   # one candidate's figures
+    python scripts/tune_adrc_ideal_issue14.py --dual-arm --scenario exp1_circle
 """
 
 import argparse
@@ -33,6 +40,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import tune_pid_rc as base  # noqa: E402
 
+from absmc_common import graph  # noqa: E402
+from absmc_common.motor_model import MotorJointModel  # noqa: E402
 from absmc_controller.adrc import Adrc  # noqa: E402
 from absmc_controller.pid_repetitive import PidRepetitive  # noqa: E402
 from absmc_experiment.scenario import Scenario  # noqa: E402
@@ -93,6 +102,13 @@ class Loop:
         self.w = base.FREQUENCIES[base.FREQUENCIES < math.pi / ts]
         self.z = np.exp(1j * self.w * ts)
         self.g = np.array([np.linalg.solve(z * np.eye(3) - self.ad, self.bd) for z in self.z])
+        # ZOH input vector of an acceleration disturbance d2 (enters dq' like a*i)
+        augmented = np.zeros((4, 4))
+        a, b, c = (float(v[0]) for v in (model.a, model.b, model.c))
+        continuous = np.array([[0.0, 1.0, 0.0], [c * math.cos(q0), -b, a],
+                               [0.0, -float(model.kb_over_l[0]), -float(model.r_over_l[0])]])
+        augmented[:3, :3], augmented[1, 3] = continuous * ts, ts
+        self.bd2 = base.expm(augmented)[:3, 3]
 
     def figures(self, controller, omega):
         """(Ms, |G*S|(j omega) rad/V, spectral radius with 0 and 1 extra delay sample)."""
@@ -107,14 +123,27 @@ class Loop:
         sensitivity = 1.0 / (1.0 + loop)
         ms = float(np.abs(sensitivity[:-1]).max())
         gain = float(abs(gs[-1, 0] * sensitivity[-1]))
+        return ms, gain, self.radius(controller)
+
+    def radius(self, controller):
+        """Largest closed-loop |eigenvalue| over 0 and 1 extra sample of command delay."""
+        ac, bc, cc, dc = controller
+        nc = len(ac)
         closed = np.block([[self.ad + np.outer(self.bd, dc), np.outer(self.bd, cc)],
                            [bc, ac]])
         delayed = np.zeros((4 + nc, 4 + nc))
         delayed[:3, :3], delayed[:3, -1] = self.ad, self.bd
         delayed[3:3 + nc, :3], delayed[3:3 + nc, 3:3 + nc] = bc, ac
         delayed[-1, :3], delayed[-1, 3:3 + nc] = dc, cc
-        radius = max(float(np.abs(np.linalg.eigvals(m)).max()) for m in (closed, delayed))
-        return ms, gain, radius
+        return max(float(np.abs(np.linalg.eigvals(m)).max()) for m in (closed, delayed))
+
+    def acceleration_gain(self, controller, omega):
+        """|q/d2|(j omega), rad per rad/s^2: d2 enters q'' (torque disturbance over Mt)."""
+        ac, bc, cc, dc = controller
+        z = np.exp(1j * omega * self.ts)
+        k = cc @ np.linalg.solve(z * np.eye(len(ac)) - ac, bc) + dc
+        x = np.linalg.solve(z * np.eye(3) - self.ad - np.outer(self.bd, k), self.bd2)
+        return float(abs(x[0]))
 
 
 def search(loops, model, ts, omega, ms_max, wcs, wos, wis):
@@ -135,13 +164,70 @@ def search(loops, model, ts, omega, ms_max, wcs, wos, wis):
     return found
 
 
+GROUPS = {'large': (0, 1), 'medium': (2, 3, 4), 'small': (5, 6)}  # joints of one arm
+INERTIA_SCALES = (0.5, 0.625, 0.75, 0.875, 1.0, 1.25, 1.5, 1.75, 2.0)
+
+
+def joint_model(values, joint, scale=1.0):
+    """The nominal model of one joint of a multi-joint controller section, Mt scaled."""
+    physical = {key: [float(np.asarray(values[f'model.{key}'])[joint])] for key in
+                ('Kt', 'Mt', 'B', 'N', 'R', 'Kb', 'L', 'gear_ratio')}
+    physical['Mt'] = [physical['Mt'][0] * scale]
+    return MotorJointModel.from_physical(**physical)
+
+
+def dual_arm(scenario, ms_max):
+    """The dual arm's envelope (docs/experiments.md, "Gains and how they were tuned").
+
+    Per joint on its nominal model (N = 0): Ms <= ms_max, stable with 0 and 1 extra sample
+    of delay for a true inertia 0.5..2 x nominal, then the least |q/d2|(j w0), w0 = 2 pi / 5
+    rad/s; per motor group the candidate with the smallest worst |q/d2| over the group, and
+    the candidate with the smallest worst over every joint.
+    """
+    values = scenario.nodes[graph.NODE_CONTROLLER]
+    ts, omega = scenario.sample_period, 2.0 * math.pi / 5.0
+    joints = [j for group in GROUPS.values() for j in group]
+    nominal = {j: Loop(joint_model(values, j), 0.0, ts) for j in joints}
+    scaled = {j: [Loop(joint_model(values, j, s), 0.0, ts) for s in INERTIA_SCALES]
+              for j in joints}
+    start = time.time()
+    table = []
+    for wc in np.logspace(1.0, 2.6, 10):
+        for wo in np.logspace(1.3, 3.28, 12):
+            for wi in np.logspace(1.7, 3.28, 8):
+                gains = {}
+                for j in joints:
+                    controller = adrc_state_space(joint_model(values, j), ts, wc, wo, wi)
+                    ms = nominal[j].figures(controller, omega)[0]
+                    if ms > ms_max or max(lp.radius(controller) for lp in scaled[j]) >= 1.0:
+                        gains[j] = math.inf
+                        continue
+                    gains[j] = nominal[j].acceleration_gain(controller, omega)
+                table.append(((wc, wo, wi), gains))
+    print(f'[dual_arm] {len(table)} candidates, Ms <= {ms_max}, stable for 0.5..2 x inertia '
+          f'with +0/+1 sample delay ({time.time() - start:.0f} s)')
+    for name, group in list(GROUPS.items()) + [('every joint', tuple(joints))]:
+        ranked = sorted(table, key=lambda row: max(row[1][j] for j in group))
+        admissible = sum(1 for row in ranked if max(row[1][j] for j in group) < math.inf)
+        print(f'[dual_arm] {name} (joints {[j + 1 for j in group]}): {admissible} meet the '
+              'envelope; best by worst |q/d2|(j w0) rad per rad/s^2:')
+        for (wc, wo, wi), gains in ranked[:4]:
+            print(f'[dual_arm]   wc {wc:7.2f} wo {wo:7.2f} wi {wi:7.2f}: '
+                  f'{max(gains[j] for j in group):.3e}')
+    return 0
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--scenario', default='paper_sim')
     parser.add_argument('--ms-max', type=float, default=2.0)
     parser.add_argument('--gains', help='wc,wo,wi: print this candidate only')
     parser.add_argument('--check-pid', action='store_true')
+    parser.add_argument('--dual-arm', action='store_true',
+                        help="the dual arm's envelope per motor group (--scenario exp1_circle)")
     args = parser.parse_args(argv)
+    if args.dual_arm:
+        return dual_arm(Scenario.load(args.scenario), args.ms_max)
     model, ts, omega, _ = base.controller_setup(Scenario.load(args.scenario))
     loops = [Loop(model, q0, ts) for q0 in base.LINEARIZATION_POINTS]
     if args.check_pid:
