@@ -158,7 +158,7 @@ def bag_document(data, trace, evaluation_start, scenario_name, uses_observer=Non
 def _scenario_defaults(name_or_path, realism=None, seed=None):
     """(name, evaluation_start, controller, experiment, realism) of a scenario.
 
-    Via absmc_bringup; realism is the document of a scenario whose plant is not the ideal
+    Via absmc_experiment; realism is the document of a scenario whose plant is not the ideal
     one as written (absmc_experiment.realism), else None.
     """
     try:

@@ -201,7 +201,7 @@ def main(argv=None):
     parser.add_argument('--out', required=True, help='directory for the PNG files')
     args = parser.parse_args(argv)
     from absmc_common.errors import AbsmcError
-    from absmc_experiment.scenario import Scenario   # bringup depends on analysis, not back
+    from absmc_experiment.scenario import Scenario
     try:
         trace = Trace.load(args.trace)
         written = render_run(trace, Scenario.load(args.scenario), args.out)

@@ -29,7 +29,7 @@ directory):
   reversals, with their numbers (:mod:`absmc_analysis.plots_realism`).
 
 Defaults: the scenario (``--scenario``, a built-in name or a file, read through
-absmc_bringup when it is installed) gives the evaluation start, the disturbance windows and
+absmc_experiment when it is installed) gives the evaluation start, the disturbance windows and
 the controller type; a results directory's metrics.json gives scenario, controller and
 window; otherwise the evaluation starts at 5 s. Errors are one line
 ``report: error: ...`` on stderr with exit code 2.
@@ -272,7 +272,7 @@ def load_run(path, scenario='', controller=''):
 
 
 def scenario_settings(name_or_path):
-    """What a scenario says about the analysis of its runs, via absmc_bringup.
+    """What a scenario says about the analysis of its runs, via absmc_experiment.
 
     Returns
     -------
@@ -284,12 +284,13 @@ def scenario_settings(name_or_path):
     Raises
     ------
     AnalysisError
-        When absmc_bringup is not installed; AbsmcError for an unknown or invalid scenario.
+        When absmc_experiment is not installed; AbsmcError for an unknown or invalid
+        scenario.
     """
     try:
         from absmc_experiment.scenario import Scenario
     except ImportError:
-        raise AnalysisError('--scenario needs absmc_bringup (not importable here)') from None
+        raise AnalysisError('--scenario needs absmc_experiment (not importable here)') from None
     scenario = Scenario.load(name_or_path)
     experiment = scenario.experiment
     return {
