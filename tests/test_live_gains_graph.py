@@ -4,7 +4,9 @@ scripts/run_experiment.sh runs paper_sim in realtime (shortened, container layou
 recorder in a DDS domain of its own; mid-run the test sets a controller gain and an observer
 gain with the fallback `ros2 param set`, as a user types it, and one value out of range.
 The bag's metrics (bag_metrics, run by the script) then list the two changes, at the sample
-the nodes logged, inside the run, with their old values; the refused value is nowhere.
+the nodes logged, inside the run, with their old values; the refused value is nowhere. In
+lockstep, the controller's recorded diagnostics show that the recorded sample is the first
+one computed with the new gain.
 """
 
 import json
@@ -128,3 +130,50 @@ def test_gain_changes_mid_run_in_realtime_are_in_the_bag_and_its_metrics(tmp_pat
     assert set_at - 100 < controller_sample < observer_sample < DURATION * 1000
     assert f't = {controller_sample / 1000:.6g} s (sample {controller_sample}) ' \
         '/absmc_controller absmc.k2: [50] -> [40]' in stdout
+
+
+def test_in_lockstep_the_recorded_sample_is_the_first_computed_with_the_new_gain(tmp_path):
+    # s2 = dq - (-k1*s1 + yd') in the controller's diagnostics tells, bit for bit, which k1
+    # computed each recorded sample
+    from absmc_analysis.bag_reader import read_bag
+    document = yaml.safe_load((ROOT / 'ros2_ws' / 'src' / 'absmc_bringup' / 'scenarios'
+                               / 'paper_sim.yaml').read_text())
+    document['arm_sim']['ros__parameters']['duration'] = 6.0
+    scenario = tmp_path / 'paper_sim_short.yaml'
+    scenario.write_text(yaml.safe_dump(document))
+    out = tmp_path / 'run'
+    process = subprocess.Popen(['bash', str(RUN), str(scenario), '--layout', 'container',
+                                '--out', str(out)], env=ENVIRONMENT,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    watch = SampleWatch()
+    try:
+        deadline = time.monotonic() + 120
+        while watch.latest < 500:
+            assert process.poll() is None, process.communicate()
+            assert time.monotonic() < deadline, 'the graph did not reach sample 500'
+            time.sleep(0.05)
+        accepted = ros2('param', 'set', '/absmc_controller', 'absmc.k1', '[45.0]')
+        assert accepted.stdout == 'Set parameter successful\n', accepted.stderr
+        stdout, stderr = process.communicate(timeout=300)
+    finally:
+        watch.close()
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+            process.communicate(timeout=60)
+    assert process.returncode == 0, stderr
+    changes = json.loads((out / 'metrics.json').read_text())['parameter_changes']
+    assert [(c['name'], c['old'], c['new']) for c in changes] == [
+        ('absmc.k1', [50.0], [45.0])]
+    first = changes[0]['sample']
+    data = read_bag(out / 'bag', ['/joint_states', '/reference',
+                                  '/motor_voltage_controller/diagnostics'])
+    joints = data['/joint_states']
+    samples = joints.fields['stamp_ns'] // PERIOD_NS
+    s1 = joints.fields['position'][:, 0] - data['/reference'].fields['data'][:, 0, 0]
+    yd1 = data['/reference'].fields['data'][:, 1, 0]
+    s2 = data['/motor_voltage_controller/diagnostics'].fields['data'][:, 1, 0]
+    dq = joints.fields['velocity'][:, 0]
+    assert 500 < first < samples[-1]
+    for index in range(first - samples[0] - 3, first - samples[0] + 3):
+        k1 = 50.0 if samples[index] < first else 45.0
+        assert s2[index] == dq[index] - (-k1 * s1[index] + yd1[index]), samples[index]
