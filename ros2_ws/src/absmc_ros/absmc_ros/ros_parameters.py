@@ -193,11 +193,16 @@ def accept_updates(node, specs, values, apply, changes=None):
         # rclpy holds number arrays as array.array: as lists, the parameter file's form.
         changed = {p.name: p.value.tolist() if hasattr(p.value, 'tolist') else p.value
                    for p in parameters if p.name in dynamic}
+        applied = []
         try:
             checked = validate(specs, changed, where) if changed else {}
             for name in changed:
                 apply(name, checked[name])
+                applied.append(name)
         except ParameterError as error:
+            # an atomic set of several refused as a whole: the ones applied are undone
+            for name in reversed(applied):
+                apply(name, values[name])
             return SetParametersResult(successful=False, reason=str(error))
         for name in changed:
             if changes is not None and checked[name] != values[name]:
