@@ -8,8 +8,9 @@ Usage::
 
 Recorded topics: ``topics`` (default: the graph's per-sample topics and /clock) and
 ``optional_topics`` (default: the other topics absmc_common.graph names, such as the dual
-arm's poses and wrenches, and the ground truth a realistic plant publishes; ``prepare``
-moves the truth into ``topics`` for such a plant, so the start gate waits for it). Each is
+arm's poses and wrenches, the ground truth a realistic plant publishes, and the changes
+``ros2 param set`` made on /parameter_changes; ``prepare`` moves the truth into ``topics``
+for such a plant, so the start gate waits for it). Each is
 subscribed when its first publisher appears (the graph is polled every
 ``discovery_period`` until every topic is subscribed), with a raw subscription (the CDR
 bytes are written as received, never deserialized) and a QoS matched to the publishers:
