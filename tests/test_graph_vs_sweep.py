@@ -1,0 +1,48 @@
+"""scripts/graph_vs_sweep.py: its comparison and its refusals (the graph runs: docs)."""
+
+import importlib.util
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / 'scripts' / 'graph_vs_sweep.py'
+_spec = importlib.util.spec_from_file_location('graph_vs_sweep', SCRIPT)
+graph_vs_sweep = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(graph_vs_sweep)
+
+
+def test_seed_lists():
+    assert graph_vs_sweep.parse_seeds('0-3') == [0, 1, 2, 3]
+    assert graph_vs_sweep.parse_seeds('0,3,5-6') == [0, 3, 5, 6]
+    with pytest.raises(SystemExit, match="--seeds 'x'"):
+        graph_vs_sweep.parse_seeds('x')
+
+
+def test_the_difference_is_relative_and_names_its_metric():
+    offline = {'per_joint': {'j': {'rms_error': 2.0, 'max_error': 4.0, 'nan': float('nan')}},
+               'samples': 5, 'per_arm': None}
+    graph = {'per_joint': {'j': {'rms_error': 2.0, 'max_error': 4.4, 'nan': float('nan'),
+                                 'new': 1.0}}}
+    worst, where, unmatched = graph_vs_sweep.difference(offline, graph)
+    assert worst == pytest.approx(0.4 / 4.4) and where == 'per_joint.j.max_error'
+    assert unmatched == ['per_joint.j.new']
+    assert graph_vs_sweep.difference(offline, offline)[:2] == (0.0, '')
+
+
+def test_a_directory_that_is_not_a_sweep_is_refused(tmp_path):
+    result = subprocess.run([sys.executable, str(SCRIPT), str(tmp_path), '--controllers',
+                             'absmc', '--out', str(tmp_path / 'o')], capture_output=True,
+                            text=True)
+    assert result.returncode == 2 and 'has no cells/' in result.stderr, result.stderr
+    cell = tmp_path / 'cells' / 'abc'
+    cell.mkdir(parents=True)
+    (cell / 'cell.json').write_text(json.dumps({'status': 'ok', 'overrides': {'x': 1},
+                                                'controller': 'absmc', 'seed': 0}))
+    result = subprocess.run([sys.executable, str(SCRIPT), str(tmp_path), '--controllers',
+                             'absmc', '--out', str(tmp_path / 'o')], capture_output=True,
+                            text=True)
+    assert result.returncode == 2 and 'no ok cell without overrides' in result.stderr
