@@ -3,8 +3,9 @@
 Alternates pairs of runs of one scenario (shortened), ``--no-record``: one without the
 Foxglove bridge, one with ``--live`` and a WebSocket client subscribed to every channel the
 bridge advertises (the order swaps every pair, so a drift of the machine's load hits both
-kinds alike). The real-time factor of a run is arm_sim's ``s simulated in s wall``. Prints
-a Markdown table: each pair's factors and their ratio (with / without), the median ratio
+kinds alike). The real-time factor of a run is arm_sim's ``s simulated in s wall``; its CPU
+time is that of every process it started. Prints a Markdown table: each pair's factors,
+their ratio (with / without) and CPU times, the median ratio
 with its range, the spread between runs of the same kind (the machine's noise), and the
 offline runner's real-time factor on the same scenario (the ceiling), dated, with the load
 average.
@@ -19,6 +20,7 @@ import json
 import os
 from pathlib import Path
 import re
+import resource
 import socket
 import statistics
 import subprocess
@@ -77,8 +79,17 @@ async def _client(port, stop, counts):
                 {'id': channel, 'channelId': channel} for channel in fresh]}))
 
 
+def _children_cpu_s():
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def run(scenario, out, live):
-    """One run; return (real-time factor, client counts or None)."""
+    """One run; return (real-time factor, client counts or None, CPU s of the run).
+
+    The CPU time is that of every process the run started (the nodes, the bridge, the
+    script's tools), less noisy than the real-time factor on a shared machine.
+    """
     environment = dict(os.environ)
     command = ['bash', str(RUN), str(scenario), '--no-record', '--out', str(out)]
     counts, stop, thread = None, threading.Event(), None
@@ -90,7 +101,9 @@ def run(scenario, out, live):
         thread = threading.Thread(target=lambda: asyncio.run(_client(port, stop, counts)),
                                   daemon=True)
         thread.start()
+    cpu = _children_cpu_s()
     result = subprocess.run(command, env=environment, capture_output=True, text=True)
+    cpu = _children_cpu_s() - cpu
     stop.set()
     if thread is not None:
         thread.join(timeout=10)
@@ -99,7 +112,7 @@ def run(scenario, out, live):
     if result.returncode != 0 or found is None:
         raise SystemExit(f'bench_live_view: the run in {out} failed (exit '
                          f'{result.returncode}); see {out / "logs"}')
-    return float(found.group(2)) / float(found.group(3)), counts
+    return float(found.group(2)) / float(found.group(3)), counts, cpu
 
 
 def offline_factor(scenario):
@@ -143,17 +156,21 @@ def main(argv=None):
     print(f'Live view cost, {args.scenario} shortened to {args.duration:g} s, lockstep, '
           f'--no-record, {started} (load average {min(loads):.1f} to {max(loads):.1f} on '
           f'{os.cpu_count()} CPUs)\n')
-    print('| pair | RTF without | RTF with --live + client | ratio | client messages '
-          '(channels) |')
-    print('|---|---|---|---|---|')
+    print('| pair | RTF without | RTF with --live + client | ratio | CPU s without | CPU s with '
+          '| client messages (channels) |')
+    print('|---|---|---|---|---|---|---|')
     for index, (pair, ratio) in enumerate(zip(pairs, ratios)):
         counts = pair['live'][1]
         print(f'| {index + 1} | {pair["plain"][0]:.3f} | {pair["live"][0]:.3f} | '
-              f'{ratio:.3f} | {counts["messages"]} ({counts["channels"]}) |')
+              f'{ratio:.3f} | {pair["plain"][2]:.1f} | {pair["live"][2]:.1f} | '
+              f'{counts["messages"]} ({counts["channels"]}) |')
+    cpu_ratios = [p['live'][2] / p['plain'][2] for p in pairs]
     spread = max(max(plain) / min(plain), max(live) / min(live)) - 1.0
     print(f'\nMedian ratio {statistics.median(ratios):.3f} (range {min(ratios):.3f} to '
           f'{max(ratios):.3f}); runs of the same kind differ by up to {100 * spread:.0f} %; '
-          f'offline runner (ceiling) real-time factor {ceiling:.2f} on the same scenario.')
+          f'offline runner (ceiling) real-time factor {ceiling:.2f} on the same scenario. '
+          f'CPU time of the run with / without: median {statistics.median(cpu_ratios):.3f} '
+          f'(range {min(cpu_ratios):.3f} to {max(cpu_ratios):.3f}).')
     resolved = max(ratios) - min(ratios) < 0.10
     print('The pairs resolve a 10 % loss.' if resolved else
           'The spread of the ratios is 10 % or more: the noise of this machine exceeds the '
