@@ -152,6 +152,10 @@ class ParameterChanges:
         Call after the step of that sample, only when :attr:`pending` is not empty.
         """
         changes, self.pending = self.pending, {}
+        # set and set back between two samples: no change
+        changes = {name: pair for name, pair in changes.items() if pair[0] != pair[1]}
+        if not changes:
+            return
         self._publisher.publish(self._message(stamp_ns, changed_parameters=[
             self._parameter(name, new) for name, (_, new) in changes.items()]))
         for name, (old, new) in changes.items():

@@ -86,9 +86,19 @@ def test_changes_are_checked_applied_rolled_back_and_published_with_their_sample
     assert [(p.name, list(p.value.double_array_value)) for p in change.changed_parameters] \
         == [('gain', [3.0])]
     assert not changes.pending and values['gain'] == [3.0]
-    # a set to the value it has is no change
+    # a set to the value it has is no change, nor a set and a set back before a sample
     assert node.set_parameters([Parameter('gain', value=[3.0])])[0].successful
     assert not changes.pending
+    assert node.set_parameters([Parameter('gain', value=[7.0])])[0].successful
+    assert node.set_parameters([Parameter('gain', value=[3.0])])[0].successful
+    changes.publish(1300, 1_300_000_000)
+    assert not changes.pending
+    # the next message is the next real change's (one publisher, reliable: in order)
+    assert node.set_parameters([Parameter('gain', value=[8.0])])[0].successful
+    changes.publish(1400, 1_400_000_000)
+    spin_until(executor, lambda: len(events) == 3, 'the next change')
+    assert events[2].stamp.nanosec == 400_000_000
+    assert list(events[2].changed_parameters[0].value.double_array_value) == [8.0]
     executor.shutdown()
     node.destroy_node()
     listener.destroy_node()
