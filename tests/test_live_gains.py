@@ -82,6 +82,10 @@ def test_setting_a_gain_to_its_value_changes_nothing():
 @pytest.mark.parametrize('name, overrides, gain, value, reason', [
     ('absmc', {'absmc__adaptive': True}, 'delta3', [7.0],
      'Delta3 is adapted on line (adaptive: true): its initial value is fixed at start'),
+    ('absmc', {}, 'k1', [-1.0],
+     'k1 must be finite and >= 0, one value per joint, got array([-1.])'),
+    ('super_twisting', {}, 'sta_k2', [np.inf],
+     'sta_k2 must be finite and >= 0, one value per joint, got array([inf])'),
     ('absmc', {}, 'velocity_filter_hz', [10.0],
      'velocity_filter_hz cannot change on a running controller; gains that can: k1, k2, k3, '
      'mu2, xi2, delta3, xi3'),
@@ -151,8 +155,8 @@ def test_an_ndo_gain_step_keeps_the_estimate_continuous_and_changes_its_rate():
 @pytest.mark.parametrize('name, gain, value, reason', [
     ('ndo', 'velocity_filter_hz', [5.0], 'velocity_filter_hz cannot change on a running '
      'observer; gains that can: gain_d2, gain_d3'),
-    ('eso', 'bandwidth_d3', [2000.0], 'bandwidth_d3 must be 1 values in [0, 2/Ts) = [0, '
-     '2000.0) rad/s, got array([2000.])'),
+    ('eso', 'bandwidth_d3', [2000.0], 'bandwidth_d3 must be in [0, 2/Ts) = [0, 2000.0) '
+     'rad/s, one value per joint, got array([2000.])'),
     ('eso', 'bandwidth_d2', [100.0], 'bandwidth_d2: a channel cannot be switched on or off '
      'on a running observer (now array([0.]))'),
 ])

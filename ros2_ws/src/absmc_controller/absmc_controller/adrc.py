@@ -152,7 +152,7 @@ class Adrc:
         w = np.array(value, float).reshape(-1)
         ts = self.sample_period
         if w.shape != self.kp.shape or not np.all(np.isfinite(w)):
-            raise ControllerError(f'{key} must be {self.kp.size} finite values, got {w!r}')
+            raise ControllerError(f'{key} must be finite, one value per joint, got {w!r}')
         if key == 'controller_bandwidth':
             if np.any(w <= 0.0):
                 raise ControllerError(f'{key} must be > 0 rad/s, got {w!r}')

@@ -190,7 +190,7 @@ class BacksteppingSlidingMode:
         array = np.array(value, float).reshape(-1)
         if array.shape != self.k1.shape or np.any(array < 0.0) \
                 or not np.all(np.isfinite(array)):
-            raise ControllerError(f'{key} must be {self.k1.size} finite values >= 0, got '
+            raise ControllerError(f'{key} must be finite and >= 0, one value per joint, got '
                                   f'{array!r}')
         if key in ('xi2', 'xi3') and self.switching == 'sat' and np.any(array <= 0.0):
             raise ControllerError(f'{key} must be > 0 with smooth switching')

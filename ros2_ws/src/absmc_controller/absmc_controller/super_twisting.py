@@ -134,7 +134,7 @@ class SuperTwistingSmc:
         array = np.array(value, float).reshape(-1)
         if array.shape != self.law.k1.shape or np.any(array < 0.0) \
                 or not np.all(np.isfinite(array)):
-            raise ControllerError(f'{key} must be {self.law.k1.size} finite values >= 0, got '
+            raise ControllerError(f'{key} must be finite and >= 0, one value per joint, got '
                                   f'{array!r}')
         setattr(self.law, key[4:], array)
 

@@ -88,8 +88,8 @@ class ExtendedStateObserverPair:
         limit = 2.0 / self.sample_period
         if w.shape != (self.joint_count,) or not np.all(np.isfinite(w)) \
                 or np.any(w < 0.0) or np.any(w >= limit):
-            raise NdoError(f'{key} must be {self.joint_count} values in [0, 2/Ts) = [0, '
-                           f'{limit}) rad/s, got {w!r}')
+            raise NdoError(f'{key} must be in [0, 2/Ts) = [0, {limit}) rad/s, one value per '
+                           f'joint, got {w!r}')
         row = rows[key]
         if np.any((w > 0.0) != (self.bandwidths[row] > 0.0)):
             raise NdoError(f'{key}: a channel cannot be switched on or off on a running '

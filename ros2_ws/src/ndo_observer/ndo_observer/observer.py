@@ -128,7 +128,7 @@ class NonlinearDisturbanceObserver:
         gain = np.array(value, float).reshape(-1)
         if gain.shape != (self.joint_count,) or np.any(gain < 0.0) \
                 or not np.all(np.isfinite(gain)):
-            raise NdoError(f'{key} must be {self.joint_count} finite values >= 0 1/s, got '
+            raise NdoError(f'{key} must be finite and >= 0 1/s, one value per joint, got '
                            f'{gain!r}')
         row = rows[key]
         if self.z is not None:
