@@ -222,3 +222,19 @@ def test_a_bag_without_the_topic_or_with_start_up_values_only_has_no_changes():
     data = {graph.TOPIC_PARAMETER_CHANGES: SimpleNamespace(messages=[
         _event(0, '/absmc_controller', new=[('absmc.k1', 'double_array', [50.0])])])}
     assert parameter_changes(data, TS) == []
+
+
+def test_compare_names_the_parameter_changes_of_a_run(tmp_path):
+    from absmc_analysis.compare import ComparedRun, write_markdown
+    document = {'controller': 'absmc', 'scenario': 'paper_sim', 'source': 'bag',
+                'window': [5.0, 20.0], 'units': {}, 'per_joint': {}}
+    run = SimpleNamespace(path='a', warnings=[], trace=SimpleNamespace(time=np.zeros(3)))
+    changed = dict(document, parameter_changes=[
+        {'time': 1.234, 'sample': 1234, 'node': '/absmc_controller', 'name': 'absmc.k1',
+         'old': [50.0], 'new': [42.5]}])
+    write_markdown(tmp_path / 'c.md', [ComparedRun(run, document, 'before', 5.0),
+                                       ComparedRun(run, changed, 'after', 5.0)], [])
+    lines = [line for line in (tmp_path / 'c.md').read_text().splitlines()
+             if 'parameter change' in line]
+    assert lines == ['- parameter change (after): t = 1.234 s (sample 1234) '
+                     '/absmc_controller absmc.k1: [50] -> [42.5]']

@@ -49,6 +49,7 @@ from matplotlib.figure import Figure
 
 from absmc_analysis import plots, plots_realism, report, sweep_stats
 from absmc_analysis.errors import AnalysisError
+from absmc_analysis.parameter_changes import format_changes
 from absmc_common.errors import AbsmcError
 
 PROG = 'compare'
@@ -272,6 +273,9 @@ def write_markdown(path, compared, figures):
     for c in compared:
         for text in c.run.warnings:
             lines.append(f'\n- warning ({c.label}): {text}')
+        # ros2 param set during the run: its metrics mix the gains before and after
+        for text in format_changes(c.document.get('parameter_changes', [])):
+            lines.append(f'\n- parameter change ({c.label}): {text}')
     lines += ['', '## Metrics', '']
     for block in markdown_tables(compared):
         lines += [block, '']
