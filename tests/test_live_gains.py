@@ -45,15 +45,26 @@ def steps(ctrl, count=3):
     return [ctrl.step(*STATE, REFERENCE, ESTIMATE).copy() for _ in range(count)]
 
 
-def test_every_dynamic_gain_of_the_built_in_controllers_is_listed_here():
-    dynamic = {tuple(p.name.split('.', 1)) for p in PARAMETERS if p.dynamic}
-    listed = {(name, gain) for name, gain, _ in LIVE_GAINS}
-    # the back-stepping family shares one parameter set: absmc stands for all three
-    family = {('absmc', g) for name, g in dynamic if name in ('absmc_no_ndo', 'smc_sign')}
-    others = {(n, g) for n, g in dynamic if n not in ('absmc_no_ndo', 'smc_sign')}
-    assert others | family <= listed | {('super_twisting', 'k1'), ('super_twisting', 'k2'),
-                                        ('super_twisting', 'sta_k2'),
-                                        ('pid_rc', 'learning_gain')}
+def test_the_settable_parameters_are_the_gains():
+    backstepping = {'k1', 'k2', 'k3', 'mu2', 'delta3'}
+    expected = {
+        'absmc': backstepping | {'xi2', 'xi3'}, 'absmc_no_ndo': backstepping | {'xi2', 'xi3'},
+        'smc_sign': backstepping, 'super_twisting': {'k1', 'k2', 'k3', 'sta_k1', 'sta_k2'},
+        'pid_rc': {'kp', 'ki', 'kd', 'learning_gain'},
+        'adrc': {'controller_bandwidth', 'observer_bandwidth', 'current_bandwidth'}}
+    dynamic = {}
+    for param in PARAMETERS:
+        if param.dynamic:
+            section, _, key = param.name.partition('.')
+            dynamic.setdefault(section, set()).add(key)
+    assert dynamic == expected
+    assert {p.name for p in OBSERVER_PARAMETERS if p.dynamic} == {
+        'gain_d2', 'gain_d3', 'eso.bandwidth_d2', 'eso.bandwidth_d3'}
+    # the plant, the trajectory and the shared parameters are fixed while the graph runs
+    from arm_sim.config import PARAMETERS as PLANT_PARAMETERS
+    from trajectory_gen.trajectories import PARAMETERS as TRAJECTORY_PARAMETERS
+    assert not any(p.dynamic for p in list(graph.COMMON_PARAMETERS) + list(PLANT_PARAMETERS)
+                   + list(TRAJECTORY_PARAMETERS))
 
 
 @pytest.mark.parametrize('name, gain, value', LIVE_GAINS)
