@@ -1,14 +1,14 @@
 """Every package declares what it imports, and the project's packages depend one way only.
 
-Each Python file of a package under ``ros2_ws/src`` (its modules and its ``test/`` files,
-not ``setup.py``) is parsed; every absolute import, at module level or inside a function,
-names a top-level module. The standard library (``sys.stdlib_module_names``), the package
-itself and a file beside the importing one (a test helper) need nothing; a project package
-is its own dependency key; any other module must be in :data:`MODULE_KEYS`. A module's
-import must be an ``<exec_depend>`` or ``<depend>`` of the package, a test file's may also
-be a ``<test_depend>``. The dependencies among the project's packages (any kind) must form
-no cycle: colcon orders the build by them, and a cycle hidden behind local imports is one
-all the same.
+Each Python file of a package under ``ros2_ws/src`` or ``examples`` (its modules and its
+``test/`` files, not ``setup.py``) is parsed; every absolute import, at module level or
+inside a function, names a top-level module. The standard library
+(``sys.stdlib_module_names``), the package itself and a file beside the importing one (a
+test helper) need nothing; a project package is its own dependency key; any other module
+must be in :data:`MODULE_KEYS`. A module's import must be an ``<exec_depend>`` or
+``<depend>`` of the package, a test file's may also be a ``<test_depend>``. The dependencies
+among the project's packages (any kind) must form no cycle: colcon orders the build by them,
+and a cycle hidden behind local imports is one all the same.
 """
 
 import ast
@@ -20,6 +20,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / 'ros2_ws' / 'src'
+EXAMPLES = ROOT / 'examples'
 
 # Top-level module -> dependency key: ROS packages by their own name, Debian-packaged Python
 # libraries by their rosdep key, PyPI-only ones by rosdep's pip convention (python3-<PyPI
@@ -95,13 +96,15 @@ def required_key(module, importer, own, project):
     return MODULE_KEYS[module]
 
 
-def missing_dependencies(src, only=None):
+def missing_dependencies(src, only=None, others=()):
     """One line per import that its package.xml does not declare, naming what to add.
 
-    ``only``: the name of the one package to check (default: all).
+    ``only``: the name of the one package to check (default: all); ``others``: names of
+    packages elsewhere (the workspace's, for an example built on top of it).
     """
     project = packages(src)
     missing = []
+    known = set(project) | set(others)
     for name, folder in project.items():
         if only not in (None, name):
             continue
@@ -113,7 +116,7 @@ def missing_dependencies(src, only=None):
             for line, dotted in imports(path):
                 module = dotted.split('.')[0]
                 try:
-                    key = required_key(module, path, name, project)
+                    key = required_key(module, path, name, known)
                 except KeyError:
                     missing.append(f'{where}:{line}: import {dotted}: {module!r} is not in '
                                    'MODULE_KEYS of tests/test_package_deps.py (map it to '
@@ -168,6 +171,12 @@ def find_cycle(graph):
 @pytest.mark.parametrize('name', sorted(packages(SRC)))
 def test_every_import_is_declared(name):
     missing = missing_dependencies(SRC, name)
+    assert missing == [], 'undeclared dependencies:\n' + '\n'.join(missing)
+
+
+@pytest.mark.parametrize('name', sorted(packages(EXAMPLES)))
+def test_every_import_of_an_example_is_declared(name):
+    missing = missing_dependencies(EXAMPLES, name, others=packages(SRC))
     assert missing == [], 'undeclared dependencies:\n' + '\n'.join(missing)
 
 

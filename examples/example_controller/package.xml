@@ -6,5 +6,8 @@
   <maintainer email="you@example.com">you</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>absmc_controller</exec_depend>
+  <exec_depend>absmc_common</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <test_depend>python3-pytest</test_depend>
   <export><build_type>ament_python</build_type></export>
 </package>

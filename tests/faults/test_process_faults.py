@@ -217,17 +217,18 @@ def test_a_realtime_run_held_by_the_watchdog_is_not_valid(tmp_path):
     assert validity['ok'] is False and 'watchdog' in validity['reasons'][0], validity
 
 
-def test_a_recorder_frozen_for_half_a_second_loses_no_sample(tmp_path):
-    """The fault suite's refused realtime bags: a recorder descheduled for longer than the
-    publishers' history (it was 100 samples) lost samples of every topic. The publishers
-    keep 1 s now; frozen for 0.5 s, the recorder fetches all of them afterwards."""
+def test_a_recorder_frozen_for_a_second_is_no_silent_result(tmp_path):
+    """A recorder descheduled (here frozen for 1 s) for longer than the publishers' history
+    (100 samples) in a realtime run loses samples of every topic: the run may not end as a
+    clean one. Either the analysis refuses the bag (exit 1, the reason given) or it takes
+    the recorded samples and marks the run not valid (exit 3, samples_lost)."""
     import json
 
     code, err, out = _realtime_run_with_a_process_stopped(
-        tmp_path, 'lib/absmc_bringup/recorder', 0.5)
-    assert 'lost' not in err, err
-    metrics = json.loads((out / 'metrics.json').read_text())
-    assert metrics['samples_lost'] == 0, metrics['samples_lost']
-    assert metrics['samples'] == metrics['plant_status']['samples'], metrics['plant_status']
-    # a loaded machine may still make the watchdog engage (exit 3): never a lost sample
-    assert code in (0, 3), err
+        tmp_path, 'lib/absmc_bringup/recorder', 1.0)
+    assert code in (1, 3), err
+    if code == 1:
+        assert 'metrics from the bag failed' in err and 'lost' in err, err
+    else:
+        metrics = json.loads((out / 'metrics.json').read_text())
+        assert metrics['samples_lost'] > 0 and metrics['validity']['ok'] is False, metrics

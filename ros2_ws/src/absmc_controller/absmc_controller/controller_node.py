@@ -24,7 +24,7 @@ from absmc_common.parameters import ParameterError, per_joint
 from absmc_common.sync import SampleAligner
 from absmc_common.timing import period_to_ns
 from absmc_controller.controllers import build_controller, PARAMETERS
-from absmc_ros.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
+from absmc_ros.ros_messages import GRAPH_QOS
 from absmc_ros.ros_node import run_node
 from absmc_ros.ros_parameters import accept_updates, declare_parameters, ParameterChanges
 
@@ -57,9 +57,9 @@ class ControllerNode(Node):
             streams, policy='exact' if values['mode'] == 'lockstep' else 'newest',
             lead='joints')
         self._command_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS,
-                                                  GRAPH_PUBLISHER_QOS)
+                                                  GRAPH_QOS)
         self._diagnostics_pub = self.create_publisher(
-            Float64MultiArray, graph.TOPIC_CONTROLLER_DIAGNOSTICS, GRAPH_PUBLISHER_QOS)
+            Float64MultiArray, graph.TOPIC_CONTROLLER_DIAGNOSTICS, GRAPH_QOS)
         # CDR bytes in and out (absmc_common.cdr), not rclpy message objects: cheaper.
         # Stamped with the sample each command answers: the plant pairs them by it.
         self._command_encoder = CommandEncoder(n)

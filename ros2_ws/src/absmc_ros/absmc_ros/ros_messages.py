@@ -7,19 +7,15 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 # Reliable and transient-local, for publishers and subscribers alike: a node that matches
 # late still receives the samples it missed (a lockstep run cannot advance without it),
-# and the depth covers a recorder that starts a little after the others.
+# and the depth covers a recorder that starts a little after the others. The depth is also
+# how far back a reliable writer resends to a reader that lagged: 1000 let a recorder frozen
+# for 0.5 s of a realtime run lose nothing, but a loop node that fell behind under load then
+# worked through up to 1 s of stale samples, and the controller stopped ('input stream ...
+# is 1001 messages ahead', 2026-12-17); with 100 a lagging node catches up, and a recorder
+# outrun by more than 0.1 s loses samples, which the analysis reports (not valid, exit 3).
 GRAPH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-# The graph's publishers keep more than its nodes' readers: the depth a writer keeps is what
-# a reader that lags (the recorder, KEEP_ALL, descheduled under load in a realtime run) can
-# still fetch, 1 s at 1 kHz; a node's own reader stays at 100, so that a node stopped for a
-# while wakes to at most 100 stale samples per input (absmc_common.sync.SampleAligner holds
-# at most 1000).
-GRAPH_PUBLISHER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                                 reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def stamp_to_ns(stamp):

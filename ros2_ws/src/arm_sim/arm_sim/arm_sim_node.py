@@ -41,7 +41,7 @@ from absmc_common.cdr import ClockEncoder, CommandDecoder, JointStateEncoder
 from absmc_common.cdr import MultiArrayEncoder, PoseStampedEncoder, WrenchStampedEncoder
 from absmc_common.errors import AbsmcError
 from absmc_common.timing import period_to_ns
-from absmc_ros.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
+from absmc_ros.ros_messages import GRAPH_QOS
 from absmc_ros.ros_node import run_node
 from absmc_ros.ros_parameters import declare_parameters
 from arm_sim.config import build_plant, PARAMETERS
@@ -80,14 +80,13 @@ class ArmSimNode(Node):
         self._wait_for_subscribers = values['wait_for_subscribers']
 
         n = self.joint_count
-        self._clock_pub = self.create_publisher(ClockMessage, graph.TOPIC_CLOCK,
-                                                GRAPH_PUBLISHER_QOS)
+        self._clock_pub = self.create_publisher(ClockMessage, graph.TOPIC_CLOCK, GRAPH_QOS)
         self._joint_pub = self.create_publisher(JointState, graph.TOPIC_JOINT_STATES,
-                                                GRAPH_PUBLISHER_QOS)
+                                                GRAPH_QOS)
         self._motor_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_MOTOR_STATES,
-                                                GRAPH_PUBLISHER_QOS)
+                                                GRAPH_QOS)
         self._truth_pub = self.create_publisher(
-            Float64MultiArray, graph.TOPIC_TRUE_DISTURBANCES, GRAPH_PUBLISHER_QOS)
+            Float64MultiArray, graph.TOPIC_TRUE_DISTURBANCES, GRAPH_QOS)
         # Messages are written and read as CDR bytes (absmc_common.cdr): rclpy's conversion
         # to and from Python objects cost more CPU per sample than the plant.
         self._clock_encoder = ClockEncoder()
@@ -100,16 +99,15 @@ class ArmSimNode(Node):
         self._true_pubs = None
         if not self.plant.sensors_ideal:
             self._true_pubs = (
-                self.create_publisher(JointState, graph.TOPIC_TRUE_JOINT_STATES,
-                                      GRAPH_PUBLISHER_QOS),
+                self.create_publisher(JointState, graph.TOPIC_TRUE_JOINT_STATES, GRAPH_QOS),
                 self.create_publisher(Float64MultiArray, graph.TOPIC_TRUE_MOTOR_STATES,
-                                      GRAPH_PUBLISHER_QOS))
+                                      GRAPH_QOS))
             self._true_motor_values = np.zeros((2, n))
         self._command_decoder = CommandDecoder(n)
         self._command_sub = self.create_subscription(
             Float64MultiArray, graph.TOPIC_COMMANDS, self._on_command, GRAPH_QOS, raw=True)
         self._status_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_PLANT_STATUS,
-                                                 GRAPH_PUBLISHER_QOS)
+                                                 GRAPH_QOS)
         self._status_encoder = MultiArrayEncoder(
             (('statistic', len(graph.PLANT_STATUS_LABELS)),))
         self._stats_period_steps = max(1, int(values['statistics_period'] * 1e9
@@ -121,12 +119,12 @@ class ArmSimNode(Node):
         if self.plant.has_end_effectors:
             for side, topic in graph.TOPIC_EE_POSES.items():
                 self._ee_pose_pubs[side] = (
-                    self.create_publisher(PoseStamped, topic, GRAPH_PUBLISHER_QOS),
+                    self.create_publisher(PoseStamped, topic, GRAPH_QOS),
                     PoseStampedEncoder(f'{side}_base'))
         if self.plant.has_end_effectors:
             for side, topic in graph.TOPIC_WRIST_WRENCHES.items():
                 self._wrist_wrench_pubs[side] = (
-                    self.create_publisher(WrenchStamped, topic, GRAPH_PUBLISHER_QOS),
+                    self.create_publisher(WrenchStamped, topic, GRAPH_QOS),
                     WrenchStampedEncoder(f'{side}_ee'))
 
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)

@@ -18,7 +18,7 @@ from absmc_common.errors import AbsmcError
 from absmc_common.parameters import ParameterError, per_joint
 from absmc_common.sync import SampleAligner
 from absmc_common.timing import period_to_ns
-from absmc_ros.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
+from absmc_ros.ros_messages import GRAPH_QOS
 from absmc_ros.ros_node import run_node
 from absmc_ros.ros_parameters import accept_updates, declare_parameters, ParameterChanges
 from ndo_observer.observer import build_observer, PARAMETERS
@@ -47,7 +47,7 @@ class NdoNode(Node):
         # a time (x_k with u_k-1), so it must not skip one, even when it falls behind.
         self._aligner = SampleAligner(('joints', 'motors'), policy='exact')
         self._estimate_pub = self.create_publisher(
-            Float64MultiArray, graph.TOPIC_ESTIMATED_DISTURBANCES, GRAPH_PUBLISHER_QOS)
+            Float64MultiArray, graph.TOPIC_ESTIMATED_DISTURBANCES, GRAPH_QOS)
         # CDR bytes in and out (absmc_common.cdr), not rclpy message objects: cheaper.
         self._estimate_encoder = MultiArrayEncoder((('channel', 2), ('joint', n)))
         self._joint_decoder = JointStateDecoder()

@@ -13,7 +13,7 @@ from absmc_common import graph
 from absmc_common.cdr import ClockDecoder, MultiArrayEncoder
 from absmc_common.errors import AbsmcError
 from absmc_common.timing import ns_to_s
-from absmc_ros.ros_messages import GRAPH_PUBLISHER_QOS, GRAPH_QOS
+from absmc_ros.ros_messages import GRAPH_QOS
 from absmc_ros.ros_node import run_node
 from absmc_ros.ros_parameters import declare_parameters
 from trajectory_gen.trajectories import build_trajectory, PARAMETERS
@@ -28,13 +28,13 @@ class TrajectoryNode(Node):
         n = len(values['joint_names'])
         self.trajectory = build_trajectory(values, n)
         self._reference_pub = self.create_publisher(Float64MultiArray, graph.TOPIC_REFERENCE,
-                                                    GRAPH_PUBLISHER_QOS)
+                                                    GRAPH_QOS)
         # CDR bytes in and out (absmc_common.cdr), not rclpy message objects: cheaper.
         self._reference_encoder = MultiArrayEncoder((('derivative', 4), ('joint', n)))
         self._cartesian_pub = None
         if self.trajectory.is_cartesian:
             self._cartesian_pub = self.create_publisher(
-                Float64MultiArray, graph.TOPIC_EE_REFERENCE, GRAPH_PUBLISHER_QOS)
+                Float64MultiArray, graph.TOPIC_EE_REFERENCE, GRAPH_QOS)
             self._cartesian_encoder = MultiArrayEncoder((('arm', 2), ('axis', 3)))
         self._clock_decoder = ClockDecoder()
         self.create_subscription(ClockMessage, graph.TOPIC_CLOCK, self._on_clock, GRAPH_QOS,
