@@ -11,7 +11,7 @@
 # frozen gains, the ABSMC ablation (DIR/realistic/paper_sim) and the adaptive Delta3
 # (DIR/realistic/adaptive, seeds 0-4), about 10 min of CPU; the dual-arm twins with their
 # shipped gains, ABSMC + NDO and PID + RC: exp1_circle, exp2_disturbance (disturbed and
-# undisturbed) and exp3_box (DIR/realistic/<scenario>), 80 runs, about 25 min of CPU more.
+# undisturbed) and exp3_box (DIR/realistic/<scenario>), 80 runs, about 30 min of CPU more.
 # Each table is DIR/realistic/<name>/tables.md, and index.md shows them. The tuning that
 # froze paper_sim's gains (about 15 min of CPU) is not rerun; its command:
 #   ros2 run absmc_bringup tune docs/tuning/paper_sim_realistic.yaml --out DIR/tuning
