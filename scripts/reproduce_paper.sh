@@ -92,12 +92,11 @@ if [ "$realistic" = 1 ]; then
   mm() { for m in "$@"; do printf -- '--metric per_arm.%s@1e3 ' "$m"; done; }
   tol='experiment.recovery_tolerance=0.0005'
   # name, spec, then realistic_tables' arguments (the commands of docs/experiments.md)
-  # shellcheck disable=SC2046
   for entry in \
       "adaptive|adaptive_paper_sim_realistic.yaml|" \
       "exp1_circle|eval_exp1_circle_realistic.yaml|$(mm left.ee_rms_error_m right.ee_rms_error_m left.ee_max_error_m right.ee_max_error_m)" \
       "exp2_disturbance|eval_exp2_disturbance_realistic.yaml|--worst $(mm left.ee_peak_error_disturbed_m) --metric per_arm.left.recovery_time_max_s $(mm left.ee_rms_error_m right.ee_rms_error_m right.ee_max_error_m)" \
-      "exp3_box|eval_exp3_box_realistic.yaml|--worst $(mm left.waypoint_error_max_m right.waypoint_error_max_m left.ee_rms_error_m right.ee_rms_error_m) --metric box.wrist_force_z_sum_mean_n --metric box.wrist_force_z_sum_deviation_max_n --metric box.wrist_force_z_share_max"; do
+      "exp3_box|eval_exp3_box_realistic.yaml|--worst $(mm left.waypoint_error_max_m right.waypoint_error_max_m left.ee_rms_error_m right.ee_rms_error_m) --metric box.wrist_force_z_sum_mean_n --metric box.wrist_force_z_sum_deviation_max_n --metric box.wrist_force_z_share_max --metric box.weld_force_max_n"; do
     IFS='|' read -r name spec arguments <<< "$entry"
     ratios=()
     case "$name" in
@@ -110,6 +109,8 @@ if [ "$realistic" = 1 ]; then
                           done
                         done
                         ratios+=(--ratio "pid_rc, $tol" "absmc, $tol" per_arm.left.ee_peak_error_disturbed_m) ;;
+      exp3_box) ratios=(--ratio pid_rc absmc per_arm.left.waypoint_error_max_m
+                        --ratio pid_rc absmc per_arm.right.waypoint_error_max_m) ;;
     esac
     sweeps="$out/realistic/$name"
     echo "reproduce_paper: realistic $name (offline sweep)" >&2
