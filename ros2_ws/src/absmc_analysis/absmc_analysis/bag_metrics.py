@@ -100,7 +100,10 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
         than two samples.
     """
     data = read_bag(bag_path, BAG_METRICS_TOPICS, required=TRACE_REQUIRED_TOPICS)
-    trace = read_trace(bag_path, scenario_name, controller, max_tail=max_tail, data=data)
+    if uses_observer is None:
+        uses_observer = controller_uses_observer(controller)
+    trace = read_trace(bag_path, scenario_name, controller, max_tail=max_tail, data=data,
+                       observer_used=uses_observer is not False)
     return bag_document(data, trace, evaluation_start, scenario_name, uses_observer,
                         experiment, realism)
 

@@ -203,7 +203,8 @@ def align_counts(counts, reference_topic, max_tail):
     return min(counts.values())
 
 
-def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignment='auto'):
+def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignment='auto',
+               observer_used=True):
     """Read a run from a bag as a Trace (alignment rule: module docstring).
 
     Parameters
@@ -222,6 +223,10 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignmen
         newest message of each topic logged at or before its stamp, and the command is the
         voltage the plant reports having applied (/motor_states, one sample later).
         ``auto``: order when the counts allow it, else time.
+    observer_used : bool
+        False for a controller that does not feed on the NDO estimate: /disturbances/estimate
+        is then left out (estimated_disturbance None). Nothing waits for that observer in
+        lockstep, so under load it may skip samples, which must not decide the alignment.
 
     Returns
     -------
@@ -243,7 +248,7 @@ def read_trace(path, scenario='', controller='', max_tail=2, data=None, alignmen
                         required=TRACE_REQUIRED_TOPICS)
     try:
         return _with_truth(data, _read_trace(path, scenario, controller, max_tail, data,
-                                             alignment))
+                                             alignment, observer_used))
     except AnalysisError as error:
         raise with_warnings(error, data.warnings) from None
 
@@ -288,7 +293,7 @@ def _with_truth(data, trace):
     return trace
 
 
-def _read_trace(path, scenario, controller, max_tail, data, alignment):
+def _read_trace(path, scenario, controller, max_tail, data, alignment, observer_used=True):
     missing = [t for t in TRACE_REQUIRED_TOPICS if t not in data]
     if missing:
         raise AnalysisError(f'bag {str(path)!r} has no messages on {missing[0]} (needed)')
@@ -309,7 +314,7 @@ def _read_trace(path, scenario, controller, max_tail, data, alignment):
         TOPIC_TRUE_DISTURBANCES: _per_sample(data, TOPIC_TRUE_DISTURBANCES, (2, n),
                                              'channel 2 x joint'),
     }
-    if TOPIC_ESTIMATED_DISTURBANCES in data:
+    if TOPIC_ESTIMATED_DISTURBANCES in data and observer_used:
         arrays[TOPIC_ESTIMATED_DISTURBANCES] = _per_sample(
             data, TOPIC_ESTIMATED_DISTURBANCES, (2, n), 'channel 2 x joint')
     labels = []

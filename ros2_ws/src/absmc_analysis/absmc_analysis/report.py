@@ -260,7 +260,8 @@ def load_run(path, scenario='', controller=''):
             from absmc_analysis.bag_metrics import BAG_METRICS_TOPICS
             bag = bag_reader.read_bag(data_path, BAG_METRICS_TOPICS,
                                       required=bag_reader.TRACE_REQUIRED_TOPICS)
-            trace = bag_reader.read_trace(data_path, scenario, controller, data=bag)
+            trace = bag_reader.read_trace(data_path, scenario, controller, data=bag,
+                                          observer_used=uses_observer(controller) is not False)
             period = bag_reader.sample_period_of(bag)
         caught = [str(record.message) for record in records]
     if trace.position.shape[0] < 2:
@@ -331,8 +332,7 @@ def run_document(run, settings):
     """
     trace = run.trace
     observer_used = True
-    if (run.kind == 'bag' and trace.estimated_disturbance is not None
-            and uses_observer(trace.controller) is False):
+    if run.kind == 'bag' and uses_observer(trace.controller) is False:
         observer_used = False
         trace = dataclasses.replace(trace, estimated_disturbance=None)
     experiment = {key: settings[key] for key in EXPERIMENT_OPTIONS

@@ -158,6 +158,21 @@ def test_unequal_counts_are_aligned_by_log_time(tmp_path):
     np.testing.assert_array_equal(held.reference[40:], np.repeat(run['reference'][39:40], 10, 0))
 
 
+def test_an_observer_nobody_used_does_not_decide_the_alignment(tmp_path):
+    # Found with the example controller (no observer) through the lockstep graph under load:
+    # nothing waits for the NDO, it skipped samples, and the short estimate topic made the
+    # lockstep bag look like a realtime one (metrics aligned by log time, off by 1e-3)
+    run = synthetic_run(50)
+    path = write_bag(tmp_path / 'bag', run, skip={('/disturbances/estimate', i)
+                                                  for i in range(10, 30)})
+    trace = read_trace(path, observer_used=False)
+    assert trace.estimated_disturbance is None
+    np.testing.assert_array_equal(trace.reference, run['reference'])
+    np.testing.assert_array_equal(trace.command[:-1], run['motor'][1:, 1, :])
+    with pytest.warns(BagWarning, match='aligned by log time'):
+        read_trace(path)                       # the estimate counts when it was used
+
+
 @pytest.mark.parametrize('alignment', ['order', 'time'])
 def test_end_effector_arrays_in_both_alignments(tmp_path, alignment):
     run = synthetic_run(50)
