@@ -34,13 +34,14 @@ needs a closed bag, is reported beside it for information). Then it prints the t
 
 Exit code 1 if a target is missed (wrong results with exit 0, orphans and unreadable bags
 must all be 0). Ctrl-C stops the suite, the run in progress and its processes.
+
+The faults and their injection are fault_inject.py's, the judging and the table
+fault_judge.py's (both beside this script); this module runs the suite.
 """
 
 import argparse
-from collections import Counter, defaultdict
-from dataclasses import dataclass, field
+from collections import Counter
 import json
-import math
 import os
 from pathlib import Path
 import random
@@ -52,231 +53,15 @@ import tempfile
 import threading
 import time
 import uuid
-import warnings
 
-ROOT = Path(__file__).resolve().parents[1]
-RUN = ROOT / 'scripts' / 'run_experiment.sh'
-SCENARIO = ROOT / 'ros2_ws' / 'src' / 'absmc_bringup' / 'scenarios' / 'paper_sim.yaml'
-MARKER = 'ABSMC_FAULT_RUN'  # environment variable that every process of a run inherits
+# the sibling modules, also when a test loads this file by its path
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fault_inject import (FAULTS, kill_marked, MALFORMED, marked_processes,  # noqa: E402
+                          MARKER, NODES, probe, RUN, short_scenario, signal_group, STRAY)
+from fault_judge import (bag_readability, differs, metrics_flags, reason_line,  # noqa: E402
+                         row, table, Verdict)
 
-FAULTS = {  # fault: relative weight
-    'none': 2, 'stray_empty': 1, 'stray_nan': 1, 'stray_huge': 1, 'stray_extra': 1.5,
-    'kill9': 1.5, 'sigterm': 1.5, 'ctrl_c': 1, 'ctrl_c_metrics': 1, 'malformed': 1.5,
-    'disk_full': 1, 'damaged_bag': 1,
-}
-STRAY = {'stray_empty': [], 'stray_nan': [math.nan], 'stray_huge': [1e12], 'stray_extra': [0.5]}
-NODES = {'plant': 'lib/arm_sim/arm_sim_node', 'controller': 'lib/absmc_controller/',
-         'observer': 'lib/ndo_observer/ndo_node', 'recorder': 'lib/absmc_bringup/recorder'}
-# (section, key, value) or (section, None, None): the section removed
-MALFORMED = [
-    ('/**', 'joint_names', []),
-    ('arm_sim', 'duration', 1.0e9),
-    ('arm_sim', 'duration', 0.0),
-    ('arm_sim', 'duration', -1.0),
-    ('absmc_controller', None, None),
-    ('arm_sim', 'disturbances', ['joint_1 d9 sine amplitude=4.0 omega=1.0']),
-    ('arm_sim', 'disturbances', ['joint_7 d3 sine amplitude=4.0 omega=1.0']),
-    ('arm_sim', 'disturbances', ['joint_1 d3 sine amplitude=abc omega=1.0']),
-    ('arm_sim', 'initial_position', [0.5, 0.1]),
-    ('ndo_observer', 'gain_d3', [500.0, 1.0]),
-]
-REALTIME_BAND = (0.5, 2.0)  # rad: the largest plausible rms and max error of a realtime run
 TIMEOUT_MARGIN = 90.0  # s a run may take beyond its simulated duration
-PLANT_ANOMALIES = ('rejected_commands', 'limited_commands', 'stray_commands',
-                   'out_of_range_samples', 'watchdog_from_start')
-REASON_WORDS = ('error', 'interrupted', 'warning', 'refus', 'invalid', 'expected')
-
-
-# --- processes ---------------------------------------------------------------------------
-def marked_processes(marker):
-    """Live (not zombie) processes whose environment holds ``MARKER=marker``.
-
-    Returns
-    -------
-    list of (int, str)
-        PID and command line of each.
-    """
-    needle = f'{MARKER}={marker}'.encode()
-    found = []
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit() or int(entry.name) == os.getpid():
-            continue
-        try:
-            if (entry / 'stat').read_text().rsplit(')', 1)[1].split()[0] == 'Z':
-                continue
-            if needle not in (entry / 'environ').read_bytes().split(b'\0'):
-                continue
-            command = (entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode(
-                errors='replace').strip()
-        except (OSError, IndexError):  # gone meanwhile, or not ours to read
-            continue
-        found.append((int(entry.name), command))
-    return found
-
-
-def kill_marked(marker):
-    """SIGKILL every process of the run (the suite's own clean-up, after the verdict)."""
-    for pid, _ in marked_processes(marker):
-        try:
-            os.kill(pid, signal.SIGKILL)
-        except OSError:
-            pass
-
-
-def _signal_group(process, signum):
-    try:
-        os.killpg(process.pid, signum)
-    except OSError:
-        pass
-
-
-# --- probes (run as child processes, so that the suite itself stays ROS-free) -----------
-PROBE = """
-import json, sys, time
-import rclpy
-from rclpy.experimental import EventsExecutor
-from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Float64MultiArray
-from absmc_common import graph
-from absmc_common.cdr import ClockDecoder
-from absmc_ros.ros_messages import GRAPH_QOS
-
-sample, data = int(sys.argv[1]), json.loads(sys.argv[2])
-rclpy.init()
-node = rclpy.create_node('fault_probe')
-decoder, latest = ClockDecoder(), [-1]
-def on_clock(raw):
-    latest[0] = max(latest[0], decoder.decode(raw))
-node.create_subscription(Clock, graph.TOPIC_CLOCK, on_clock, GRAPH_QOS, raw=True)
-publisher = None
-if data is not None:
-    publisher = node.create_publisher(Float64MultiArray, graph.TOPIC_COMMANDS, GRAPH_QOS)
-executor = EventsExecutor()
-executor.add_node(node)
-deadline = time.monotonic() + float(sys.argv[3])
-while latest[0] < sample * 1_000_000 or (
-        publisher is not None and publisher.get_subscription_count() == 0):
-    if time.monotonic() > deadline:
-        sys.exit(1)
-    executor.spin_once(timeout_sec=0.005)
-if publisher is not None:
-    publisher.publish(Float64MultiArray(data=data))
-    print(f'probe: published {data} at sample {latest[0] // 1_000_000}', flush=True)
-    end = time.monotonic() + 0.5
-    while time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.05)
-else:
-    print(f'probe: sample {latest[0] // 1_000_000} reached', flush=True)
-"""
-
-
-def probe(environment, sample, data, timeout):
-    """Wait (in the run's domain) until ``sample``, then publish ``data`` (None: nothing).
-
-    Returns whether the sample was reached (and the message published).
-    """
-    try:
-        result = subprocess.run([sys.executable, '-c', PROBE, str(sample), json.dumps(data),
-                                 str(timeout)], env=environment, capture_output=True,
-                                text=True, timeout=timeout + 30)
-    except subprocess.TimeoutExpired:
-        return False
-    return result.returncode == 0
-
-
-# --- scenarios and judgement ---------------------------------------------------------------
-def short_scenario(path, duration, malformed=None):
-    """A copy of paper_sim simulating ``duration`` s (evaluation from its middle)."""
-    import yaml
-    document = yaml.safe_load(SCENARIO.read_text())
-    document['arm_sim']['ros__parameters']['duration'] = duration
-    document['experiment']['ros__parameters']['evaluation_start'] = duration / 2
-    if malformed is not None:
-        section, key, value = malformed
-        if key is None:
-            del document[section]
-        else:
-            document[section]['ros__parameters'][key] = value
-    path.write_text(yaml.safe_dump(document))
-    return path
-
-
-def metrics_flags(metrics):
-    """What metrics.json says went wrong: warnings, and non-zero counts of the plant."""
-    flags = [str(w) for w in metrics.get('bag_warnings', [])
-             if 'a realtime run' not in str(w)]  # said of every realtime bag
-    flags += [str(w) for w in metrics.get('warnings', [])]
-    status = metrics.get('plant_status') or {}
-    for key in PLANT_ANOMALIES:  # 'samples', 'complete', 'watchdog_samples' are not
-        if isinstance(status, dict) and status.get(key):
-            flags.append(f'plant_status.{key} = {status[key]:g}')
-    if metrics.get('commands_left_out'):
-        flags.append(f'commands_left_out = {metrics["commands_left_out"]}')
-    return flags
-
-
-def differs(metrics, baseline, mode):
-    """Why ``metrics`` is not the fault-free result (empty: it is)."""
-    reasons = []
-    for joint, values in baseline['per_joint'].items():
-        got = metrics.get('per_joint', {}).get(joint)
-        if got is None:
-            return [f'{joint} missing']
-        for key in ('rms_error', 'max_error'):
-            value = got.get(key)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                reasons.append(f'{joint}.{key} = {value}')
-            elif mode == 'lockstep' and not math.isclose(value, values[key], rel_tol=1e-6):
-                reasons.append(f'{joint}.{key} {value:.3g}, fault-free {values[key]:.3g}')
-            elif mode == 'realtime' and value > REALTIME_BAND[key == 'max_error']:
-                reasons.append(f'{joint}.{key} {value:.3g} rad, outside the realtime band')
-    return reasons
-
-
-def bag_readability(bag):
-    """(absmc_analysis error or None, rosbags error or None) for a bag folder."""
-    def first_line(error):
-        return f'{type(error).__name__}: {str(error).splitlines()[0] if str(error) else ""}'
-    absmc = rosbags = None
-    with warnings.catch_warnings():  # a cut bag's warnings are expected here
-        warnings.simplefilter('ignore')
-        try:
-            from absmc_analysis.bag_reader import read_trace
-            read_trace(bag)
-        except Exception as error:  # any failure is the verdict
-            absmc = first_line(error)
-        try:
-            from rosbags.rosbag2 import Reader
-            with Reader(bag) as reader:
-                for _ in reader.messages():
-                    pass
-        except Exception as error:
-            rosbags = first_line(error)
-    return absmc, rosbags
-
-
-def reason_line(text):
-    """The last line of ``text`` that gives a reason, or ''."""
-    lines = [line for line in text.splitlines()
-             if any(word in line.lower() for word in REASON_WORDS)]
-    return lines[-1][:200] if lines else ''
-
-
-@dataclass
-class Verdict:
-    index: int
-    fault: str
-    setting: str
-    detail: str = ''
-    code: object = None
-    injected: bool = True
-    detected: bool = False
-    wrong: bool = False
-    orphans: list = field(default_factory=list)
-    unreadable: str = ''
-    rosbags: str = ''
-    traceback: bool = False
-    note: str = ''
 
 
 # --- the suite -----------------------------------------------------------------------------
@@ -311,11 +96,11 @@ class Suite:
             stdout, stderr = process.communicate(timeout=duration + TIMEOUT_MARGIN)
         except subprocess.TimeoutExpired:
             hung = True  # as a user would: Ctrl-C, then give it time to stop
-            _signal_group(process, signal.SIGINT)
+            signal_group(process, signal.SIGINT)
             try:
                 stdout, stderr = process.communicate(timeout=60)
             except subprocess.TimeoutExpired:
-                _signal_group(process, signal.SIGKILL)
+                signal_group(process, signal.SIGKILL)
                 stdout, stderr = process.communicate()
         if thread is not None:
             thread.join(timeout=60)
@@ -390,7 +175,7 @@ class Suite:
                 while process.poll() is None and time.monotonic() < end:
                     time.sleep(0.01)
                 if process.poll() is None:
-                    _signal_group(process, signal.SIGINT)
+                    signal_group(process, signal.SIGINT)
                     injected['done'] = True
             inject = interrupt
         elif fault == 'ctrl_c_metrics':
@@ -403,7 +188,7 @@ class Suite:
                     if any('bag_metrics' in command
                            for _, command in marked_processes(environment[MARKER])):
                         time.sleep(pause)
-                        _signal_group(process, signal.SIGINT)
+                        signal_group(process, signal.SIGINT)
                         injected['done'] = True
                         return
                     time.sleep(0.02)
@@ -535,7 +320,7 @@ class Suite:
     def cleanup(self):
         if self.current is not None:
             process, marker = self.current
-            _signal_group(process, signal.SIGINT)
+            signal_group(process, signal.SIGINT)
             try:
                 process.wait(timeout=30)
             except subprocess.TimeoutExpired:
@@ -543,55 +328,6 @@ class Suite:
             kill_marked(marker)
         for mount in self.mounts:
             subprocess.run(['umount', '-l', str(mount)], capture_output=True)
-
-
-def table(verdicts):
-    """The summary, the per-fault breakdown and the runs that missed a target."""
-    injected = [v for v in verdicts if v.injected and v.fault != 'none']
-    totals = {
-        'runs': len(verdicts),
-        'faults injected': len(injected),
-        'detected': sum(v.detected for v in injected),
-        'wrong result, exit 0 (target 0)': sum(v.wrong for v in verdicts),
-        'orphans (target 0)': sum(len(v.orphans) for v in verdicts),
-        'bags unreadable (target 0)': sum(bool(v.unreadable) for v in verdicts
-                                          if v.fault != 'damaged_bag'),
-        'controls failed': sum(v.fault == 'none' and v.code != 0 for v in verdicts),
-        'tracebacks': sum(v.traceback for v in verdicts),
-        'bags rosbags cannot read (info)': sum(bool(v.rosbags) for v in verdicts
-                                               if v.fault != 'damaged_bag'),
-    }
-    lines = [f'{name:34s} {value:4d}' for name, value in totals.items()]
-    lines.append('')
-    lines.append(f'{"fault":15s} {"runs":>4s} {"inj":>4s} {"det":>4s} {"wrong":>5s} '
-                 f'{"orph":>4s} {"unrd":>4s}')
-    per = defaultdict(list)
-    for v in verdicts:
-        per[v.fault].append(v)
-    for fault in FAULTS:
-        group = per.get(fault, [])
-        if group:
-            lines.append(
-                f'{fault:15s} {len(group):4d} {sum(v.injected for v in group):4d} '
-                f'{sum(v.detected for v in group if v.injected):4d} '
-                f'{sum(v.wrong for v in group):5d} {sum(len(v.orphans) for v in group):4d} '
-                f'{sum(bool(v.unreadable) for v in group):4d}')
-    missed = totals['wrong result, exit 0 (target 0)'] + totals['orphans (target 0)'] + \
-        totals['bags unreadable (target 0)']
-    return '\n'.join(lines), missed
-
-
-def row(v):
-    marks = ''.join(mark for flag, mark in ((v.detected, 'D'), (v.wrong, 'W'),
-                                            (v.orphans, 'O'), (v.unreadable, 'U'),
-                                            (v.traceback, 'T')) if flag)
-    text = f'{v.index:3d} {v.fault:14s} {v.setting:16s} {str(v.code):>7s} {marks:5s} ' \
-           f'{v.detail} :: {v.note.strip()}'
-    if v.orphans:
-        text += ' ORPHANS: ' + '; '.join(f'{pid} {cmd[:80]}' for pid, cmd in v.orphans)
-    if v.unreadable:
-        text += f' UNREADABLE: {v.unreadable}'
-    return text
 
 
 def main(argv=None):

@@ -16,8 +16,9 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 import yaml
 
-from absmc_analysis import plots, reevaluate, report
+from absmc_analysis import plots, reevaluate, report, report_figures
 from absmc_analysis.metrics import compute_metrics, Trace
+from absmc_analysis.runs import load_run
 from absmc_bringup import offline
 from absmc_experiment.scenario import find_scenario, Scenario
 
@@ -209,7 +210,7 @@ def test_report_in_parallel_writes_the_same_figures(runs, tmp_path):
 
 def test_no_fork_once_the_middleware_is_loaded(monkeypatch):
     monkeypatch.setitem(sys.modules, 'rclpy', object())
-    assert not report.fork_is_safe()
+    assert not report_figures.fork_is_safe()
 
 
 def test_report_of_a_bag_equals_the_trace(runs, run_bag, capsys, tmp_path):
@@ -381,7 +382,7 @@ def observer_section(runs):
 
 
 def test_replay_with_the_recorded_gains_reproduces_the_trace(runs):
-    run = report.load_run(runs['absmc'] / 'trace.npz')
+    run = load_run(runs['absmc'] / 'trace.npz')
     recorded = observer_section(runs)
     observer = reevaluate.build(recorded, 1)
     estimate = reevaluate.replay(observer, run.trace, reevaluate.applied_voltages(run))
@@ -389,7 +390,7 @@ def test_replay_with_the_recorded_gains_reproduces_the_trace(runs):
 
 
 def test_replay_of_the_bag_reproduces_the_recorded_estimate(runs, run_bag):
-    run = report.load_run(run_bag, controller='absmc')
+    run = load_run(run_bag, controller='absmc')
     assert run.kind == 'bag'
     result = reevaluate.reevaluate(run, observer_section(runs))
     assert result.reproduced is None                     # same gains: one replay
@@ -399,7 +400,7 @@ def test_replay_of_the_bag_reproduces_the_recorded_estimate(runs, run_bag):
 
 
 def test_other_gains_change_the_estimate(runs, tmp_path, capsys):
-    run = report.load_run(runs['absmc'])
+    run = load_run(runs['absmc'])
     result = reevaluate.reevaluate(run, observer_section(runs), gain_d3=[100.0])
     assert result.gains[1, 0] == 100.0 and result.recorded_gains[1, 0] == 500.0
     assert max(result.max_abs_difference) <= 1e-12       # the recorded-gain replay

@@ -64,6 +64,16 @@ class BagSource:
     recorder: dict = None
 
 
+def is_bag_dir(path):
+    """Whether a directory holds a bag: a metadata.yaml or .mcap files (a bag never closed)."""
+    return (path / 'metadata.yaml').is_file() or any(path.glob('*.mcap'))
+
+
+def looks_like_mcap(magic):
+    """Whether a file's first bytes are MCAP's (its first five suffice: a cut file's)."""
+    return magic.startswith(_MCAP_MAGIC[:5])
+
+
 def _check_mcap(path):
     try:
         with open(path, 'rb') as stream:

@@ -6,7 +6,7 @@ Usage::
         [--evaluation-start S] [--controllers TYPE...] [--joints NAME...]
 
 A RUN is a bag (directory or .mcap), a trace .npz or a results directory (metrics.json with
-trace.npz or a bag), read as :func:`absmc_analysis.report.load_run` does. Every run's
+trace.npz or a bag), read as :func:`absmc_analysis.runs.load_run` does. Every run's
 metrics are computed the same way as the report's (full-rate samples, its own evaluation
 window: ``--evaluation-start``, else the scenario's, else the one in the run's
 metrics.json, else 5 s).
@@ -47,7 +47,7 @@ import sys
 
 from matplotlib.figure import Figure
 
-from absmc_analysis import plots, plots_realism, report, sweep_stats
+from absmc_analysis import plots, plots_realism, report, runs, sweep_stats
 from absmc_analysis.errors import AnalysisError
 from absmc_analysis.parameter_changes import format_changes
 from absmc_common.errors import AbsmcError
@@ -99,18 +99,18 @@ def load_runs(paths, scenario=None, evaluation_start=None, controllers=None):
     if len(controllers) > len(paths):
         raise AnalysisError(f'{len(controllers)} controller names for {len(paths)} runs')
     controllers += [''] * (len(paths) - len(controllers))
-    found = report.scenario_settings(scenario) if scenario else {}
+    found = runs.scenario_settings(scenario) if scenario else {}
     compared = []
     for path, controller in zip(paths, controllers):
         controller = '' if controller == '-' else controller
         try:
-            run = report.load_run(path, found.get('name', ''),
-                                  controller or found.get('controller', ''))
+            run = runs.load_run(path, found.get('name', ''),
+                                controller or found.get('controller', ''))
         except AbsmcError as error:
             raise AnalysisError(f'run {str(path)!r}: {error}') from None
         if controller:
             run.trace.controller = controller
-        settings = report.resolve_settings(run, found, evaluation_start)
+        settings = runs.resolve_settings(run, found, evaluation_start)
         document, _ = report.run_document(run, settings)
         compared.append(ComparedRun(run, document, '', settings['evaluation_start']))
     _label(compared)

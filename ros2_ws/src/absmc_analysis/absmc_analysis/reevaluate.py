@@ -47,7 +47,7 @@ def applied_voltages(run):
 
     Parameters
     ----------
-    run : absmc_analysis.report.Run
+    run : absmc_analysis.runs.Run
 
     Returns
     -------
@@ -171,7 +171,7 @@ def reevaluate(run, recorded_values, gain_d2=None, gain_d3=None):
 
     Parameters
     ----------
-    run : absmc_analysis.report.Run
+    run : absmc_analysis.runs.Run
     recorded_values : dict
         The ndo_observer parameters the run was recorded with.
     gain_d2, gain_d3 : sequence of float, optional
@@ -249,7 +249,7 @@ def _gains_text(values):
 
 
 def main(argv=None):
-    from absmc_analysis import report
+    from absmc_analysis import runs
 
     parser = argparse.ArgumentParser(
         prog=PROG, description='Replay a recorded run through the NDO with other gains.')
@@ -265,16 +265,16 @@ def main(argv=None):
     parser.add_argument('--out', help='output directory (default: <run>_reevaluation)')
     args = parser.parse_args(argv)
     try:
-        run = report.load_run(args.run)
+        run = runs.load_run(args.run)
         scenario = args.scenario or run.trace.scenario
         if not scenario:
             raise AnalysisError('the run names no scenario: give --scenario (the observer '
                                 'model and the recorded gains come from it)')
-        settings = report.scenario_settings(scenario)
+        settings = runs.scenario_settings(scenario)
         start = (args.evaluation_start if args.evaluation_start is not None
                  else settings['evaluation_start'])
         result = reevaluate(run, settings['observer'], args.gain_d2, args.gain_d3)
-        out = Path(args.out) if args.out else report.default_out_dir(args.run, 'reevaluation')
+        out = Path(args.out) if args.out else runs.default_out_dir(args.run, 'reevaluation')
         document = write_results(run, result, out, start, settings['name'])
     except AbsmcError as error:
         print(f'{PROG}: error: {error}', file=sys.stderr)
