@@ -31,7 +31,7 @@ from absmc_analysis.metrics import reference_holds, Trace
 from absmc_bringup.offline import metrics_document, run
 from absmc_common import graph
 from absmc_experiment.scenario import Scenario
-from arm_sim import dual_arm_plant
+from arm_sim import dual_arm_plant, payload, rigid_body
 from arm_sim.disturbances import DisturbanceSet
 from dual_arm_description import robot_model
 import dual_arm_targets as targets
@@ -40,7 +40,7 @@ from graph_helpers import drain, in_process_domain
 # Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out).
 pytestmark = pytest.mark.slow
 
-GRAVITY = dual_arm_plant.GRAVITY
+GRAVITY = rigid_body.GRAVITY
 HAND_MASS = robot_model.HAND_MASS
 READY = robot_model.posture('ready')
 
@@ -206,7 +206,7 @@ def test_joint_sine_absmc_tracks_every_joint(runs):
 
 # --- the box weld ---------------------------------------------------------------------------
 def box_plant(box_mass=2.0, substeps=2):
-    model = dual_arm_plant.default_motor_model()
+    model = rigid_body.default_motor_model()
     state = np.vstack((READY, np.zeros(14), np.zeros(14)))
     return dual_arm_plant.DualArmPlant(model, DisturbanceSet(robot_model.JOINT_NAMES, []),
                                        state, 1_000_000, substeps=substeps,
@@ -214,7 +214,7 @@ def box_plant(box_mass=2.0, substeps=2):
 
 
 def hold_voltages(plant, currents):
-    return np.array(dual_arm_plant.motor_parameter_values()['motor.R']) * currents
+    return np.array(rigid_body.motor_parameter_values()['motor.R']) * currents
 
 
 def test_weld_holds_the_box_still_and_shares_it():
@@ -273,7 +273,7 @@ def test_energy_balance_with_and_without_box(box_mass):
     """d/dt 1/2 dq'(M + A)dq = (n*Kt*i - B*dq - G)'dq: the weld does no work."""
     rng = np.random.default_rng(3)
     amplitude, omega = rng.uniform(-3.0, 3.0, 14), rng.uniform(5.0, 15.0, 14)
-    friction = np.array(dual_arm_plant.motor_parameter_values()['motor.B'])
+    friction = np.array(rigid_body.motor_parameter_values()['motor.B'])
     with box_plant(box_mass) as plant:
         currents = plant.hold_currents()
         plant.state = np.vstack((READY, np.zeros(14), currents))
@@ -303,7 +303,7 @@ def test_box_parameters_reach_the_plant():
     assert values['box.mass'] == 2.0
     import arm_sim.config
     with arm_sim.config.build_plant(values, scenario.joint_names, scenario.period_ns) as plant:
-        assert plant.box == dual_arm_plant.Box(2.0, (0.2, 0.2, 0.36))
+        assert plant.box == payload.Box(2.0, (0.2, 0.2, 0.36))
         np.testing.assert_allclose(plant.box_pose().position, (0.44, 0.0, 0.1), atol=1e-6)
 
 

@@ -97,13 +97,15 @@ position and zero velocity (PyBullet's step leaves round-off), and a moving join
 half-step velocity changed sign is stopped there (velocity 0), to be stuck or reversed by
 the next step's solve (the crossing resolved to one physics step).
 
-One module of over 1000 lines, not split: the plant's methods (armature, weld, stiction,
-inertia changes) all act on one PyBullet state and one solve per step; the frame helpers
-and the parsers above are small and used by it alone.
+Modules: the inertia-change parser is :mod:`arm_sim.inertia_changes`, the box's model, URDF
+and weld record :mod:`arm_sim.payload`, the rigid-body queries (M, h, flange poses) and the
+nominal motor model :mod:`arm_sim.rigid_body`, the frame and quaternion helpers
+:mod:`arm_sim.frames`. This module keeps the plant alone, still over 500 lines (about 850
+of them the class): its methods (armature, weld, stiction, inertia switching, sensors) all
+act on one PyBullet state and share one closed-chain solve per step, so splitting the class
+would spread one state and one solve over several modules.
 """
 
-from collections import namedtuple
-from dataclasses import dataclass
 import math
 import os
 import shutil
@@ -118,423 +120,21 @@ from absmc_common.resources import Closing
 from absmc_common.timing import ns_to_s
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.errors import ArmSimError
+from arm_sim.frames import (compose, invert, link_frame, Pose, quaternion_conjugate,
+                            quaternion_multiply, rotation_vector, Wrench)
+from arm_sim.inertia_changes import (InertiaChange, parse_inertia_change,
+                                     split_disturbance_specs)
+from arm_sim.payload import Box, BOX_LINK, BOX_SIZE, box_urdf, Weld
 from arm_sim.plant import Plant
+from arm_sim.rigid_body import flange_poses, GRAVITY, load_robot, RigidBodyModel
 from dual_arm_description import robot_model
 
-GRAVITY = 9.81                  # m/s², along -z
 MAX_JOINT_VELOCITY = 1e6        # rad/s: PyBullet's velocity clamp, raised so it never acts
 SOLVER_ITERATIONS = 50          # PyBullet's default; only joint limits use the solver
 JOINT_NAMES = robot_model.JOINT_NAMES
 SIDES = robot_model.SIDES
-NOMINAL_POSTURE = 'ready'
-INERTIA_SHAPES = ('disc', 'sphere')
-# Links whose inertia may change: the arm links and the hands.
-MOVING_LINKS = robot_model.ARM_LINK_NAMES + tuple(robot_model.EE_LINKS[s] for s in SIDES)
-# The carried box: a link welded to the left hand, closed to the right hand by a constraint.
-BOX_LINK = 'box'
-BOX_JOINT = 'box_joint'
-BOX_SIZE = (0.2, 0.2, 0.36)     # m along the left hand frame's x, y, z (z: palm to palm)
 WELD_FREQUENCY = 200.0          # rad/s: Baumgarte stabilisation of the weld, critically damped
 JACOBIAN_STEP = 1e-4            # s: difference of J along q' for the bias J'*q'
-
-Pose = namedtuple('Pose', ('position', 'orientation'))
-Pose.__doc__ = 'A frame: position (3,) in m and unit quaternion (x, y, z, w).'
-Wrench = namedtuple('Wrench', ('force', 'torque'))
-Wrench.__doc__ = 'A wrench: force (3,) in N and torque (3,) in N·m.'
-
-
-# --- inertia changes ---------------------------------------------------------------------
-@dataclass(frozen=True)
-class InertiaChange:
-    """A change of one link's inertia over a time window.
-
-    Parameters
-    ----------
-    link : str
-        Link name, one of :data:`MOVING_LINKS`.
-    added : float
-        Added moment of inertia about the link's joint axis (its z axis) in kg·m².
-    start, end : float
-        The window T0 <= t <= T1 in s (end may be inf).
-    shape : str
-        ``'disc'``: adds (A/2, A/2, A) on the link's (x, y, z) axes; ``'sphere'``: (A, A, A).
-    """
-
-    link: str
-    added: float
-    start: float = 0.0
-    end: float = math.inf
-    shape: str = 'disc'
-
-    def diagonal(self):
-        """Added inertia diagonal (x, y, z) in kg·m², in the link's inertial frame."""
-        a = self.added
-        return np.array((0.5 * a, 0.5 * a, a) if self.shape == 'disc' else (a, a, a))
-
-    def active(self, t_ns):
-        """Whether the change is in force at time t_ns (ns): start <= t <= end."""
-        if t_ns < round(self.start * 1e9):
-            return False
-        return math.isinf(self.end) or t_ns <= round(self.end * 1e9)
-
-
-def parse_inertia_change(text, link_names=MOVING_LINKS):
-    """Parse ``'<link> inertia add=A [start=T0] [end=T1] [shape=disc|sphere]'``.
-
-    Returns
-    -------
-    InertiaChange
-
-    Raises
-    ------
-    ArmSimError
-        Naming the bad word and what was expected (unknown link, missing add, ...).
-    """
-    words = text.split()
-    where = f'inertia change {text!r}'
-    if len(words) < 2 or words[1] != 'inertia':
-        raise ArmSimError(f'{where}: expected "<link> inertia add=A [start=T0] [end=T1] '
-                          '[shape=disc|sphere]"')
-    link = words[0]
-    if link not in link_names:
-        raise ArmSimError(f'{where}: unknown link {link!r}; expected one of: '
-                          + ', '.join(link_names))
-    values = {'start': 0.0, 'end': math.inf, 'shape': 'disc'}
-    given = set()
-    for word in words[2:]:
-        key, sep, value = word.partition('=')
-        if not sep or key not in ('add', 'start', 'end', 'shape'):
-            raise ArmSimError(f'{where}: unexpected {word!r}; an inertia change takes '
-                              'key=value with keys add, start, end, shape')
-        if key == 'shape':
-            if value not in INERTIA_SHAPES:
-                raise ArmSimError(f'{where}: unknown shape {value!r}; expected one of: '
-                                  + ', '.join(INERTIA_SHAPES))
-            values[key] = value
-        else:
-            try:
-                number = float(value)
-            except ValueError:
-                raise ArmSimError(f'{where}: {key}={value!r} is not a number') from None
-            if math.isnan(number) or (key != 'end' and math.isinf(number)):
-                raise ArmSimError(f'{where}: {key}={value!r} must be finite')
-            values[key] = number
-        given.add(key)
-    if 'add' not in given:
-        raise ArmSimError(f'{where}: missing add=A (kg·m²)')
-    if values['end'] < values['start']:
-        raise ArmSimError(f'{where}: end {values["end"]!r} s is before start '
-                          f'{values["start"]!r} s')
-    return InertiaChange(link, values['add'], values['start'], values['end'],
-                         values['shape'])
-
-
-def split_disturbance_specs(specs):
-    """Split disturbance strings into channel terms and inertia changes.
-
-    Parameters
-    ----------
-    specs : sequence of str
-        Terms of :mod:`arm_sim.disturbances` (``'<joint> <channel> <term> ...'``) mixed with
-        inertia changes (``'<link> inertia ...'``).
-
-    Returns
-    -------
-    tuple of list of str
-        (channel terms, inertia changes), each in the given order.
-    """
-    channels, inertia = [], []
-    for text in specs:
-        words = text.split()
-        (inertia if len(words) > 1 and words[1] == 'inertia' else channels).append(text)
-    return channels, inertia
-
-
-# --- the carried box ---------------------------------------------------------------------
-@dataclass(frozen=True)
-class Box:
-    """A solid box held rigidly between the hands.
-
-    Parameters
-    ----------
-    mass : float
-        In kg, > 0.
-    size : tuple of float
-        Edge lengths in m along the left hand frame's x, y, z axes.
-    """
-
-    mass: float
-    size: tuple = BOX_SIZE
-
-    def inertia(self):
-        """Principal moments of inertia (x, y, z) about the centre in kg·m²."""
-        a, b, c = self.size
-        m = self.mass / 12.0
-        return (m * (b * b + c * c), m * (a * a + c * c), m * (a * a + b * b))
-
-
-def _box_urdf(urdf_text, box, xyz):
-    """The URDF text with the box as a fixed link on the left hand, centre at xyz (m)."""
-    ixx, iyy, izz = box.inertia()
-    size = ' '.join(f'{v:.10g}' for v in box.size)
-    origin = ' '.join(f'{v:.10g}' for v in xyz)
-    shape = (f'      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
-             f'      <geometry><box size="{size}"/></geometry>\n')
-    text = (f'  <link name="{BOX_LINK}">\n'
-            '    <inertial>\n      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
-            f'      <mass value="{box.mass:.10g}"/>\n'
-            f'      <inertia ixx="{ixx:.10g}" ixy="0" ixz="0" iyy="{iyy:.10g}" iyz="0" '
-            f'izz="{izz:.10g}"/>\n    </inertial>\n'
-            f'    <visual>\n{shape}      <material name="box_brown">'
-            '<color rgba="0.62 0.42 0.2 1"/></material>\n    </visual>\n'
-            f'    <collision>\n{shape}    </collision>\n  </link>\n'
-            f'  <joint name="{BOX_JOINT}" type="fixed">\n'
-            f'    <parent link="{robot_model.EE_LINKS["left"]}"/>\n'
-            f'    <child link="{BOX_LINK}"/>\n'
-            f'    <origin xyz="{origin}" rpy="0 0 0"/>\n  </joint>\n')
-    end = urdf_text.rindex('</robot>')
-    return urdf_text[:end] + text + urdf_text[end:]
-
-
-def _flange_poses(urdf_path, q):
-    """World poses (position, quaternion) of both tool flanges at q, {side: (p, o)}."""
-    client = pybullet.connect(pybullet.DIRECT)
-    if client < 0:
-        raise ArmSimError('could not connect to a PyBullet DIRECT server')
-    try:
-        body, joints, links = _load_robot(
-            urdf_path, client,
-            pybullet.URDF_IGNORE_VISUAL_SHAPES | pybullet.URDF_IGNORE_COLLISION_SHAPES)
-        for k, name in enumerate(JOINT_NAMES):
-            pybullet.resetJointState(body, joints[name][0], q[k], 0.0, physicsClientId=client)
-        poses = {}
-        for side in SIDES:
-            state = pybullet.getLinkState(body, links[robot_model.EE_LINKS[side]],
-                                          computeForwardKinematics=True,
-                                          physicsClientId=client)
-            poses[side] = _link_frame(state)
-        return poses
-    finally:
-        pybullet.disconnect(physicsClientId=client)
-
-
-def _quaternion_multiply(a, b):
-    """Hamilton product a*b of quaternions (x, y, z, w)."""
-    ax, ay, az, aw = (float(v) for v in a)
-    bx, by, bz, bw = (float(v) for v in b)
-    return np.array((aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw,
-                     aw * bw - ax * bx - ay * by - az * bz))
-
-
-def _rotation_vector(quaternion):
-    """Rotation vector (axis times angle, rad) of a unit quaternion (x, y, z, w)."""
-    v = np.asarray(quaternion[:3], float)
-    w = float(quaternion[3])
-    if w < 0.0:
-        v, w = -v, -w
-    norm = float(np.linalg.norm(v))
-    if norm < 1e-12:
-        return 2.0 * v
-    return 2.0 * math.atan2(norm, w) / norm * v
-
-
-def _quaternion_conjugate(quaternion):
-    x, y, z, w = quaternion
-    return np.array((-x, -y, -z, w))
-
-
-def _rotate(quaternion, vector):
-    """Vector (3,) rotated by a unit quaternion (x, y, z, w), double precision."""
-    x, y, z, w = (float(v) for v in quaternion)
-    vx, vy, vz = (float(v) for v in vector)
-    # v + 2*u x (u x v + w*v), u = (x, y, z)
-    cx, cy, cz = y * vz - z * vy + w * vx, z * vx - x * vz + w * vy, x * vy - y * vx + w * vz
-    return np.array((vx + 2.0 * (y * cz - z * cy), vy + 2.0 * (z * cx - x * cz),
-                     vz + 2.0 * (x * cy - y * cx)))
-
-
-def _compose(a, b):
-    """Frame a*b of two frames (position (3,), quaternion (4,))."""
-    return a[0] + _rotate(a[1], b[0]), _quaternion_multiply(a[1], b[1])
-
-
-def _invert(frame):
-    """Inverse of a frame (position (3,), quaternion (4,))."""
-    conjugate = _quaternion_conjugate(frame[1])
-    return -_rotate(conjugate, frame[0]), conjugate
-
-
-def _link_frame(state):
-    """A link's (URDF) frame from a getLinkState result, in double precision.
-
-    getLinkState reports the link frame (entries 4, 5) in single precision (steps of 3e-8 m)
-    but the centre-of-mass frame (entries 0, 1) in double: compose the link frame from the
-    latter and the local inertial frame (entries 2, 3, constant).
-    """
-    orientation = _quaternion_multiply(state[1], _quaternion_conjugate(state[3]))
-    orientation /= math.sqrt(float(orientation @ orientation))
-    return np.array(state[0], float) - _rotate(orientation, state[2]), orientation
-
-
-Weld = namedtuple('Weld', ('wrench', 'jacobian', 'right_point', 'box_point'))
-Weld.__doc__ = ('The box weld at a step: wrench (6,) on the right hand (N, N·m, world), '
-                'its Jacobian (6, 14) and the world points (3,) where it acts on the right '
-                'hand and on the box.')
-
-
-# --- rigid-body queries ------------------------------------------------------------------
-def _load_robot(urdf_path, client, flags=0):
-    try:
-        body = pybullet.loadURDF(urdf_path, useFixedBase=True,
-                                 flags=pybullet.URDF_USE_INERTIA_FROM_FILE | flags,
-                                 physicsClientId=client)
-    except pybullet.error as error:
-        raise ArmSimError(f'PyBullet could not load {urdf_path!r}: {error}') from None
-    joints = {}
-    links = {robot_model.TORSO_LINK: -1}
-    for index in range(pybullet.getNumJoints(body, physicsClientId=client)):
-        info = pybullet.getJointInfo(body, index, physicsClientId=client)
-        joints[info[1].decode()] = (index, info[2])
-        links[info[12].decode()] = index
-    revolute = [name for name, (_, kind) in joints.items() if kind == pybullet.JOINT_REVOLUTE]
-    if tuple(revolute) != JOINT_NAMES:
-        raise ArmSimError(f'{urdf_path!r}: expected the revolute joints {JOINT_NAMES}, got '
-                          f'{tuple(revolute)}')
-    missing = [name for name in MOVING_LINKS + tuple(robot_model.BASE_LINKS.values())
-               if name not in links]
-    if missing:
-        raise ArmSimError(f'{urdf_path!r}: missing links {missing}')
-    return body, joints, links
-
-
-class _RigidBodyModel:
-    """Mass matrix and bias torques of the robot, in a PyBullet client of their own.
-
-    One copy of the robot per inertia configuration (a tuple of active InertiaChange
-    indices): PyBullet's inverse-dynamics tree of a body is built on the first query and
-    never follows changeDynamics afterwards.
-    """
-
-    def __init__(self, urdf_path, gravity, changes=()):
-        self.urdf_path = urdf_path
-        self.changes = tuple(changes)
-        self.client = pybullet.connect(pybullet.DIRECT)
-        if self.client < 0:
-            raise ArmSimError('could not connect to a PyBullet DIRECT server')
-        pybullet.setGravity(0.0, 0.0, -gravity, physicsClientId=self.client)
-        self._bodies = {}
-        self._zeros = [0.0] * len(JOINT_NAMES)
-        self.base_inertia = {}
-        body = self.body(())
-        for link in MOVING_LINKS:
-            self.base_inertia[link] = np.array(pybullet.getDynamicsInfo(
-                body, self.links[link], physicsClientId=self.client)[2])
-
-    def body(self, key):
-        """Body id of the copy for the configuration ``key`` (loaded on first use)."""
-        body = self._bodies.get(key)
-        if body is None:
-            body, _, self.links = _load_robot(
-                self.urdf_path, self.client,
-                pybullet.URDF_IGNORE_VISUAL_SHAPES | pybullet.URDF_IGNORE_COLLISION_SHAPES)
-            if key:
-                for link, diagonal in self.inertia_diagonals(key).items():
-                    pybullet.changeDynamics(body, self.links[link],
-                                            localInertiaDiagonal=diagonal.tolist(),
-                                            physicsClientId=self.client)
-            self._bodies[key] = body
-            # Build the inverse-dynamics tree now, with the changed inertia.
-            self.mass_matrix(key, np.zeros(len(JOINT_NAMES)))
-        return body
-
-    def inertia_diagonals(self, key):
-        """Inertia diagonal (kg·m²) of every link touched by a change, in configuration key."""
-        diagonals = {}
-        for index, change in enumerate(self.changes):
-            diagonal = diagonals.setdefault(change.link,
-                                            self.base_inertia[change.link].copy())
-            if index in key:
-                diagonal += change.diagonal()
-        for link, (ixx, iyy, izz) in diagonals.items():
-            if min(ixx, iyy, izz) <= 0.0 or ixx + iyy < izz or iyy + izz < ixx \
-                    or izz + ixx < iyy:
-                raise ArmSimError(
-                    f'inertia change of {link}: the inertia diagonal {diagonals[link]} '
-                    'kg·m² is not physical (positive, each <= the sum of the other two)')
-        return diagonals
-
-    def mass_matrix(self, key, q):
-        """M(q) in kg·m² (rigid bodies only, no armature), shape (14, 14)."""
-        try:
-            return np.array(pybullet.calculateMassMatrix(
-                self.body(key), q.tolist(), physicsClientId=self.client))
-        except pybullet.error as error:
-            raise ArmSimError(f'PyBullet mass matrix failed at q = {q.tolist()}: {error}') \
-                from None
-
-    def bias(self, key, q, dq):
-        """h(q, dq) = C(q, dq)*dq + G(q) in N·m, shape (14,): inverse dynamics at q'' = 0."""
-        return np.array(pybullet.calculateInverseDynamics(
-            self.body(key), q.tolist(), dq.tolist(), self._zeros,
-            physicsClientId=self.client))
-
-    def close(self):
-        """Disconnect the query client."""
-        if self.client is not None:
-            if pybullet.isConnected(physicsClientId=self.client):
-                pybullet.disconnect(physicsClientId=self.client)
-            self.client = None
-
-
-def nominal_joint_inertia(posture=NOMINAL_POSTURE, armature=None, urdf_path=None,
-                          gravity=GRAVITY):
-    """Nominal joint inertias Mt_j = M_jj(posture) + n_j²*J_rotor_j, shape (14,), kg·m².
-
-    Parameters
-    ----------
-    posture : str or array_like, shape (14,)
-        A name of :data:`dual_arm_description.robot_model.POSTURES` or joint positions in rad.
-    armature : array_like, shape (14,), optional
-        Reflected rotor inertias n²*J_rotor in kg·m²; by default the robot's motors'.
-    urdf_path : str, optional
-        The robot's URDF; by default the shipped one.
-    gravity : float
-        Gravitational acceleration in m/s² (no effect on M).
-    """
-    q = robot_model.posture(posture) if isinstance(posture, str) else np.asarray(
-        posture, dtype=float)
-    if armature is None:
-        armature = robot_model.motor_table()['armature']
-    model = _RigidBodyModel(urdf_path or robot_model.default_urdf_path(), gravity)
-    try:
-        mass = model.mass_matrix((), q)
-    finally:
-        model.close()
-    return np.diag(mass) + per_joint(armature, 'armature', len(JOINT_NAMES))
-
-
-def default_motor_model(posture=NOMINAL_POSTURE, urdf_path=None):
-    """The robot's drives as a MotorJointModel, nominal Mt from :func:`nominal_joint_inertia`.
-
-    N = 0 (no nominal gravity model: gravity and coupling land in D2).
-    """
-    table = robot_model.motor_table()
-    return MotorJointModel.from_physical(
-        Kt=table['Kt'], Mt=nominal_joint_inertia(posture, table['armature'], urdf_path),
-        B=table['B'], N=0.0, R=table['R'], Kb=table['Kb'], L=table['L'],
-        gear_ratio=table['gear_ratio'], joint_count=len(JOINT_NAMES))
-
-
-def motor_parameter_values(posture=NOMINAL_POSTURE, urdf_path=None):
-    """The ``motor.*`` parameters (per-joint lists) of the robot, for a scenario file."""
-    table = robot_model.motor_table()
-    mt = nominal_joint_inertia(posture, table['armature'], urdf_path)
-    values = {'motor.Mt': mt, 'motor.N': np.zeros(len(JOINT_NAMES))}
-    for key in ('Kt', 'B', 'R', 'Kb', 'L', 'gear_ratio'):
-        values[f'motor.{key}'] = table[key]
-    return {key: [float(v) for v in value] for key, value in sorted(values.items())}
 
 
 # --- the plant ---------------------------------------------------------------------------
@@ -631,7 +231,7 @@ class DualArmPlant(Closing, Plant):
         if box_mass > 0.0:
             self._prepare_box(Box(float(box_mass), tuple(float(v) for v in box_size)),
                               np.asarray(initial_state, dtype=float)[0])
-        self._rigid = _RigidBodyModel(self._model_urdf, gravity, self.inertia_changes)
+        self._rigid = RigidBodyModel(self._model_urdf, gravity, self.inertia_changes)
         self._connect(gravity, solver_iterations)
         if self.box is not None:
             self._connect_box()
@@ -652,7 +252,7 @@ class DualArmPlant(Closing, Plant):
         pybullet.setPhysicsEngineParameter(
             numSolverIterations=int(solver_iterations),
             jointFeedbackMode=pybullet.JOINT_FEEDBACK_IN_JOINT_FRAME, physicsClientId=cid)
-        self._body, joints, self._links = _load_robot(self._model_urdf, cid)
+        self._body, joints, self._links = load_robot(self._model_urdf, cid)
         body = self._body
         self._joints = [joints[name][0] for name in JOINT_NAMES]
         self._ee_joints = {side: joints[robot_model.EE_JOINTS[side]][0] for side in SIDES}
@@ -678,7 +278,7 @@ class DualArmPlant(Closing, Plant):
         for side in SIDES:
             state = pybullet.getLinkState(body, self._links[robot_model.BASE_LINKS[side]],
                                           computeForwardKinematics=True, physicsClientId=cid)
-            self._base_inverse[side] = _invert(_link_frame(state))
+            self._base_inverse[side] = invert(link_frame(state))
 
     def _prepare_box(self, box, q):
         """The URDF with the box on the left hand, and the weld's pose, for posture q."""
@@ -686,19 +286,19 @@ class DualArmPlant(Closing, Plant):
             raise ArmSimError(f'box size must be three lengths > 0 m, got {box.size!r}')
         if q.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(q)):
             raise ArmSimError(f'initial_state: expected 14 finite positions, got {q!r}')
-        poses = _flange_poses(self.urdf_path, q)
+        poses = flange_poses(self.urdf_path, q)
         (p_left, o_left), (p_right, o_right) = poses['left'], poses['right']
         rotation = np.array(pybullet.getMatrixFromQuaternion(o_left)).reshape(3, 3)
         centre = rotation.T @ (0.5 * (p_right - p_left))      # in the left hand frame
         with open(self.urdf_path, encoding='utf-8') as stream:
-            text = _box_urdf(stream.read(), box, centre)
+            text = box_urdf(stream.read(), box, centre)
         self._box_directory = tempfile.mkdtemp(prefix='dual_arm_box_')
         self._model_urdf = os.path.join(self._box_directory, 'dual_arm_box.urdf')
         with open(self._model_urdf, 'w', encoding='utf-8') as stream:
             stream.write(text)
         # The right flange's pose in the box frame: what the weld keeps.
-        box_frame = _compose((p_left, o_left), (centre, np.array((0.0, 0.0, 0.0, 1.0))))
-        self._weld_pose = _compose(_invert(box_frame), (p_right, o_right))
+        box_frame = compose((p_left, o_left), (centre, np.array((0.0, 0.0, 0.0, 1.0))))
+        self._weld_pose = compose(invert(box_frame), (p_right, o_right))
         self.box = box
 
     def _connect_box(self):
@@ -729,13 +329,13 @@ class DualArmPlant(Closing, Plant):
     def _weld_error(self):
         """Weld drift at PyBullet's current state: (position error (3,) m, rotation vector
         (3,) rad, right flange point (3,), box point (3,)), world frame."""
-        right, box = (_link_frame(state) for state in pybullet.getLinkStates(
+        right, box = (link_frame(state) for state in pybullet.getLinkStates(
             self._body, [self._right_ee_link, self._box_link], computeForwardKinematics=True,
             physicsClientId=self._client))
-        box_point, target = _compose(box, self._weld_pose)
+        box_point, target = compose(box, self._weld_pose)
         right_point = right[0]
-        rotation = _rotation_vector(_quaternion_multiply(right[1],
-                                                         _quaternion_conjugate(target)))
+        rotation = rotation_vector(quaternion_multiply(right[1],
+                                                       quaternion_conjugate(target)))
         return right_point - box_point, rotation, right_point, box_point
 
     def _weld_rows(self, q, w):
@@ -1226,7 +826,8 @@ class DualArmPlant(Closing, Plant):
             ``{'left': {'world': Pose, 'base': Pose}, 'right': {...}}``: position (3,) in m
             and quaternion (x, y, z, w) of the end-effector frame in the world (= torso)
             frame and in the arm's base frame (``left_base`` / ``right_base``), in double
-            precision (composed from the centre-of-mass frames, see :func:`_link_frame`).
+            precision (composed from the centre-of-mass frames, see
+            :func:`arm_sim.frames.link_frame`).
         """
         self._ensure_open()
         states = pybullet.getLinkStates(self._body, self._ee_links,
@@ -1234,8 +835,8 @@ class DualArmPlant(Closing, Plant):
                                         physicsClientId=self._client)
         poses = {}
         for side, state in zip(SIDES, states):
-            world = _link_frame(state)
-            base = _compose(self._base_inverse[side], world)
+            world = link_frame(state)
+            base = compose(self._base_inverse[side], world)
             poses[side] = {'world': Pose(*world), 'base': Pose(*base)}
         return poses
 
@@ -1250,7 +851,7 @@ class DualArmPlant(Closing, Plant):
         self._ensure_box()
         state = pybullet.getLinkState(self._body, self._box_link, computeForwardKinematics=True,
                                       physicsClientId=self._client)
-        return Pose(*_link_frame(state))
+        return Pose(*link_frame(state))
 
     def box_closure(self):
         """The weld between the box and the right hand at the current sample.

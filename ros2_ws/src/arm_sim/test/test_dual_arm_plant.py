@@ -9,9 +9,12 @@ import pytest
 from absmc_common.motor_model import motor_parameters
 from absmc_common.parameters import validate
 from arm_sim import dual_arm_plant as dap
+from arm_sim import rigid_body
 import arm_sim.config
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.errors import ArmSimError
+from arm_sim.inertia_changes import (InertiaChange, parse_inertia_change,
+                                     split_disturbance_specs)
 from dual_arm_description import robot_model
 
 PERIOD_NS = 1_000_000
@@ -24,7 +27,7 @@ READY = robot_model.posture('ready')
 
 @functools.lru_cache(maxsize=None)
 def motor_model():
-    return dap.default_motor_model()
+    return rigid_body.default_motor_model()
 
 
 def make_plant(specs=(), state=None, substeps=2, inertia_changes=(), **kwargs):
@@ -44,7 +47,7 @@ def pybullet_hold_torques(q):
     """Gravity torques from PyBullet's calculateInverseDynamics on an independent copy."""
     client = pybullet.connect(pybullet.DIRECT)
     try:
-        pybullet.setGravity(0.0, 0.0, -dap.GRAVITY, physicsClientId=client)
+        pybullet.setGravity(0.0, 0.0, -rigid_body.GRAVITY, physicsClientId=client)
         body = pybullet.loadURDF(robot_model.default_urdf_path(), useFixedBase=True,
                                  flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
                                  physicsClientId=client)
@@ -121,7 +124,7 @@ def test_nominal_model_and_motor_parameters():
     np.testing.assert_allclose(model.c, 0.0)
     # gravity loads of the ready posture: a few A at the shoulder and the elbow
     assert 0.5 < np.max(np.abs(currents)) < 5.0
-    values = dap.motor_parameter_values()
+    values = rigid_body.motor_parameter_values()
     checked = validate(motor_parameters('motor'), values)
     assert all(len(checked[key]) == N for key in values)
 
@@ -248,7 +251,7 @@ def test_inertia_change_acts_inside_its_window_only():
 ])
 def test_inertia_change_errors(text, message):
     with pytest.raises(ArmSimError, match=message):
-        dap.parse_inertia_change(text)
+        parse_inertia_change(text)
 
 
 def test_unphysical_inertia_change_is_refused():
@@ -259,11 +262,11 @@ def test_unphysical_inertia_change_is_refused():
 def test_split_disturbance_specs():
     specs = ['left_joint_1 d3 constant value=1', 'left_link_1 inertia add=1.0 start=1 end=3',
              'right_joint_2 torque sine amplitude=1 omega=2']
-    channels, inertia = dap.split_disturbance_specs(specs)
+    channels, inertia = split_disturbance_specs(specs)
     assert channels == [specs[0], specs[2]]
     assert inertia == [specs[1]]
-    assert dap.parse_inertia_change(inertia[0]) == dap.InertiaChange('left_link_1', 1.0, 1.0,
-                                                                     3.0, 'disc')
+    assert parse_inertia_change(inertia[0]) == InertiaChange('left_link_1', 1.0, 1.0,
+                                                             3.0, 'disc')
 
 
 # --- validation --------------------------------------------------------------------------
@@ -308,7 +311,7 @@ def test_end_effector_frames_and_wrist_sensor_weight():
                 assert link in plant._links
         for _ in range(5):
             plant.step(voltage)
-        weight = robot_model.HAND_MASS * dap.GRAVITY
+        weight = robot_model.HAND_MASS * rigid_body.GRAVITY
         world = plant.wrist_wrenches('world')
         sensor = plant.wrist_wrenches()
         poses = plant.end_effector_poses()
@@ -344,7 +347,7 @@ def test_second_order_in_the_physics_step():
 
 def test_factory_builds_the_plant_from_parameters():
     names = list(EXPECTED_NAMES)
-    values = dict(dap.motor_parameter_values())
+    values = dict(rigid_body.motor_parameter_values())
     values.update({
         'substeps': 2,
         'initial_position': READY.tolist(),

@@ -191,7 +191,7 @@ def test_gravity_holds_a_link_within_breakaway_and_not_beyond():
 def test_dual_arm_joints_stick_and_others_move_under_coupled_dynamics():
     from arm_sim.config import build_plant, PARAMETERS
     from absmc_common.parameters import validate
-    from arm_sim.dual_arm_plant import motor_parameter_values
+    from arm_sim.rigid_body import motor_parameter_values
     from dual_arm_description import robot_model
     values = validate(PARAMETERS, {
         'plant_type': 'dual_arm', 'substeps': 2,
@@ -222,7 +222,7 @@ def test_dual_arm_with_the_box_sticks_within_the_weld(breakaway):
     # every gravity load with the 2 kg box) and keep the weld when some move (10 N*m).
     from arm_sim.config import build_plant, PARAMETERS
     from absmc_common.parameters import validate
-    from arm_sim.dual_arm_plant import motor_parameter_values
+    from arm_sim.rigid_body import motor_parameter_values
     from dual_arm_description import robot_model
     values = validate(PARAMETERS, {
         'plant_type': 'dual_arm', 'substeps': 2, 'box.mass': 2.0,

@@ -5,7 +5,7 @@ import pytest
 
 from absmc_common import graph
 from absmc_common.parameters import validate
-from arm_sim import dual_arm_plant as dap
+from arm_sim import rigid_body
 from arm_sim.config import build_plant, PARAMETERS
 from arm_sim.plant import AnalyticJointPlant, Plant
 from dual_arm_description import robot_model
@@ -16,7 +16,7 @@ DUAL_ARM_NAMES = [f'{side}_joint_{k}' for side in ('left', 'right') for k in ran
 
 def _plant(plant_type):
     if plant_type == 'dual_arm':
-        values = dict(dap.motor_parameter_values())
+        values = dict(rigid_body.motor_parameter_values())
         values.update(plant_type='dual_arm',
                       initial_position=robot_model.posture('ready').tolist())
         names = DUAL_ARM_NAMES

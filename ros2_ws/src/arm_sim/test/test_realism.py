@@ -68,7 +68,8 @@ def test_ideal_single_link_plants_are_bit_identical(plant_type):
 
 
 def test_ideal_dual_arm_is_bit_identical():
-    from arm_sim.dual_arm_plant import build_dual_arm_plant, motor_parameter_values
+    from arm_sim.dual_arm_plant import build_dual_arm_plant
+    from arm_sim.rigid_body import motor_parameter_values
     base = dict(plant_type='dual_arm', substeps=2,
                 initial_position=robot_model.posture('ready').tolist(),
                 **motor_parameter_values())
@@ -107,7 +108,7 @@ def test_realistic_defaults_of_paper_sim_are_in_the_documented_ranges():
 
 
 def test_realistic_defaults_of_the_dual_arm():
-    from arm_sim.dual_arm_plant import motor_parameter_values
+    from arm_sim.rigid_body import motor_parameter_values
     values = validate(PARAMETERS, dict(plant_type='dual_arm', **motor_parameter_values()))
     names = robot_model.JOINT_NAMES
     realistic = realistic_parameters(values, names)
