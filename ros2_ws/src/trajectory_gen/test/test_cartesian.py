@@ -10,7 +10,7 @@ import pytest
 
 from absmc_common.parameters import validate
 from dual_arm_description import robot_model
-from trajectory_gen import cartesian
+from trajectory_gen import cartesian_tasks, paths
 from trajectory_gen.errors import TrajectoryError
 from trajectory_gen.kinematics import DualArmKinematics
 from trajectory_gen.trajectories import build_trajectory, PARAMETERS, SineTrajectory
@@ -50,7 +50,7 @@ def boundaries(trajectory):
     """Times where the smoothness could break: motion ends, blend ends, holds."""
     path = trajectory.path
     times = {t for motion in path.motions for t in motion} | {0.0, path.duration}
-    if isinstance(path, cartesian.CirclePath):
+    if isinstance(path, paths.CirclePath):
         start = path.circle_start
         times |= {start + path.blend_time, start + path.blend_time + path.cruise_time}
     return sorted(times)
@@ -188,10 +188,10 @@ def test_cartesian_derivatives_are_consistent(name):
 
 
 def test_septic_step_profile():
-    np.testing.assert_allclose(cartesian.septic_step(0.0), (0, 0, 0, 0), atol=1e-15)
-    np.testing.assert_allclose(cartesian.septic_step(1.0), (1, 0, 0, 0), atol=1e-12)
-    np.testing.assert_allclose(cartesian.septic_step(0.5)[0], 0.5)
-    np.testing.assert_allclose(cartesian.ramp_integral(1.0), (0.5, 1, 0, 0), atol=1e-12)
+    np.testing.assert_allclose(paths.septic_step(0.0), (0, 0, 0, 0), atol=1e-15)
+    np.testing.assert_allclose(paths.septic_step(1.0), (1, 0, 0, 0), atol=1e-12)
+    np.testing.assert_allclose(paths.septic_step(0.5)[0], 0.5)
+    np.testing.assert_allclose(paths.ramp_integral(1.0), (0.5, 1, 0, 0), atol=1e-12)
 
 
 # --- kinematics of the reference ---------------------------------------------------------
@@ -281,9 +281,9 @@ def test_circle_through_the_start_needs_no_approach():
 
 
 def test_circle_plane_normal_and_position_only(kinematics):
-    axes = cartesian._plane_axes(values(circle__plane='normal', circle__normal=[0, 0, 2.0]))
-    np.testing.assert_allclose(axes, cartesian.PLANE_AXES['xy'], atol=1e-15)
-    axes = cartesian._plane_axes(values(circle__plane='normal', circle__normal=[1, 1, 1]))
+    axes = cartesian_tasks._plane_axes(values(circle__plane='normal', circle__normal=[0, 0, 2.0]))
+    np.testing.assert_allclose(axes, cartesian_tasks.PLANE_AXES['xy'], atol=1e-15)
+    axes = cartesian_tasks._plane_axes(values(circle__plane='normal', circle__normal=[1, 1, 1]))
     np.testing.assert_allclose(np.cross(axes[0], axes[1]), np.ones(3) / math.sqrt(3.0))
     trajectory = build_trajectory(values(trajectory_type='circle', circle__plane='xy',
                                          circle__radius=0.05, ik__hold_orientation=False,

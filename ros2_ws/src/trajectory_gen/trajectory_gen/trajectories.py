@@ -4,7 +4,7 @@ A trajectory maps time t (s) to an array of shape (4, n): rows y_d (rad), y_d' (
 y_d'' (rad/s²) and y_d''' (rad/s³), one column per joint. Back-stepping needs all four.
 
 Types: ``sine`` (:class:`SineTrajectory`, any n, analytic) and the dual arm's Cartesian
-tasks ``circle`` and ``box_carry`` (n = 14, :mod:`trajectory_gen.cartesian`: hand paths
+tasks ``circle`` and ``box_carry`` (n = 14, :mod:`trajectory_gen.cartesian_tasks`: hand paths
 turned into joint references by inverse kinematics at construction; they also offer
 ``cartesian_sample(t)``, the hand reference positions (2, 3) in m). PyBullet is imported
 only when a Cartesian trajectory is built.
@@ -13,10 +13,10 @@ only when a Cartesian trajectory is built.
 import numpy as np
 
 from absmc_common.parameters import Param, per_joint
-from trajectory_gen import cartesian
+from trajectory_gen import cartesian_tasks
 from trajectory_gen.errors import TrajectoryError
 
-CARTESIAN_TYPES = tuple(cartesian.BUILDERS)
+CARTESIAN_TYPES = tuple(cartesian_tasks.BUILDERS)
 TRAJECTORY_TYPES = ('sine',) + CARTESIAN_TYPES
 
 SINE_PARAMETERS = [   # the type selector and the joint-space sine
@@ -28,7 +28,7 @@ SINE_PARAMETERS = [   # the type selector and the joint-space sine
     Param('sine.offset', [0.0], 'sine offset O, per joint', 'rad'),
 ]
 
-PARAMETERS = SINE_PARAMETERS + cartesian.PARAMETERS
+PARAMETERS = SINE_PARAMETERS + cartesian_tasks.PARAMETERS
 
 
 class SineTrajectory:
@@ -93,6 +93,6 @@ def build_trajectory(values, joint_count):
         return SineTrajectory(*(per_joint(values[f'sine.{key}'], f'sine.{key}', joint_count)
                                 for key in ('amplitude', 'omega', 'phase', 'offset')))
     if kind in CARTESIAN_TYPES:
-        return cartesian.build_cartesian(kind, values, joint_count)
+        return cartesian_tasks.build_cartesian(kind, values, joint_count)
     raise TrajectoryError(f'unknown trajectory_type {kind!r}; expected one of: '
                           + ', '.join(TRAJECTORY_TYPES))
