@@ -100,7 +100,7 @@ the next step's solve (the crossing resolved to one physics step).
 Modules: the inertia-change parser is :mod:`arm_sim.inertia_changes`, the box's model, URDF
 and weld record :mod:`arm_sim.payload`, the rigid-body queries (M, h, flange poses) and the
 nominal motor model :mod:`arm_sim.rigid_body`, the frame and quaternion helpers
-:mod:`arm_sim.frames`. This module keeps the plant alone, still over 500 lines (about 850
+:mod:`arm_sim.frames`. This module keeps the plant alone, still over 500 lines (about 810
 of them the class): its methods (armature, weld, stiction, inertia switching, sensors) all
 act on one PyBullet state and share one closed-chain solve per step, so splitting the class
 would spread one state and one solve over several modules.
