@@ -175,15 +175,15 @@ def test_the_fault_suite_runs_and_judges(tmp_path):
     assert 'detected                              3' in result.stdout, result.stdout
 
 
-def _realtime_run_with_a_process_stopped(tmp_path, executable, seconds):
-    """A 4 s realtime paper_sim run with one node frozen (SIGSTOP) for ``seconds`` once its
-    loop runs; returns (exit code, stderr, the run's directory)."""
+def _run_with_a_process_stopped(tmp_path, executable, seconds, mode='realtime'):
+    """A 4 s paper_sim run with one node frozen (SIGSTOP) for ``seconds`` once its loop
+    runs; returns (exit code, stderr, the run's directory)."""
     scenario = fault_suite.short_scenario(tmp_path / 'paper_sim_4s.yaml', 4.0)
     out = tmp_path / 'run'
     marker = uuid.uuid4().hex
     env = {**subprocess_environment(), fault_suite.MARKER: marker}
     process = subprocess.Popen(['bash', str(RUN), str(scenario), '--out', str(out),
-                                '--mode', 'realtime'],
+                                '--mode', mode],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                env=env, start_new_session=True)
 
@@ -193,8 +193,9 @@ def _realtime_run_with_a_process_stopped(tmp_path, executable, seconds):
     log = out / 'logs' / 'arm_sim.log'
     # the realtime loop starts at the controller's first command: frozen before it, the
     # plant would only wait, and the run would be a clean one that started late
-    _wait_for(lambda: node() and log.exists()
-              and 'realtime loop started' in log.read_text(), 'the realtime loop to start')
+    started = 'realtime loop started' if mode == 'realtime' else 'graph connected'
+    _wait_for(lambda: node() and log.exists() and started in log.read_text(),
+              'the loop to start')
     os.kill(node()[0], signal.SIGSTOP)
     time.sleep(seconds)
     os.kill(node()[0], signal.SIGCONT)
@@ -209,7 +210,7 @@ def test_a_realtime_run_held_by_the_watchdog_is_not_valid(tmp_path):
     and the run used to exit 0 with metrics that looked like the controller's."""
     import json
 
-    code, err, out = _realtime_run_with_a_process_stopped(
+    code, err, out = _run_with_a_process_stopped(
         tmp_path, 'lib/absmc_controller/controller_node', 1.5)
     assert code == 3, err
     assert 'the run is not valid' in err and 'watchdog held 0 V' in err, err
@@ -224,7 +225,7 @@ def test_a_recorder_frozen_for_a_second_is_no_silent_result(tmp_path):
     the recorded samples and marks the run not valid (exit 3, samples_lost)."""
     import json
 
-    code, err, out = _realtime_run_with_a_process_stopped(
+    code, err, out = _run_with_a_process_stopped(
         tmp_path, 'lib/absmc_bringup/recorder', 1.0)
     assert code in (1, 3), err
     if code == 1:
@@ -232,3 +233,18 @@ def test_a_recorder_frozen_for_a_second_is_no_silent_result(tmp_path):
     else:
         metrics = json.loads((out / 'metrics.json').read_text())
         assert metrics['samples_lost'] > 0 and metrics['validity']['ok'] is False, metrics
+
+
+def test_a_lockstep_recorder_frozen_for_a_second_loses_no_sample(tmp_path):
+    """Lockstep, the recorder stopped for 1 s: the plant waits for its acknowledgements
+    (arm_sim_node.ACK_EVERY) instead of running more than its writers' 100-sample history
+    ahead of it, so the bag holds every sample (before: the fault suite's fault-free
+    baseline lost 20 samples of every topic on a loaded machine)."""
+    import json
+
+    code, err, out = _run_with_a_process_stopped(
+        tmp_path, 'lib/absmc_bringup/recorder', 1.0, mode='lockstep')
+    assert code == 0, err
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert metrics['samples_lost'] == 0 and metrics['samples'] == 4000, metrics['samples']
+    assert metrics['validity']['ok'] is True, metrics['validity']

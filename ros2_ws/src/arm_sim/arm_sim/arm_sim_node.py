@@ -30,6 +30,7 @@ import time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 import numpy as np
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMessage
@@ -48,6 +49,13 @@ from arm_sim.config import build_plant, PARAMETERS
 from arm_sim.supervisor import ENGAGED, ENGAGED_FROM_START, RealtimeSupervisor, RELEASED
 
 TOPIC_LOOP_STATISTICS = '/arm_sim/loop_statistics'
+# Lockstep: every ACK_EVERY samples the plant waits until every reliable reader of its state
+# topics (the recorder above all) has acknowledged what it published, at most ACK_TIMEOUT_S.
+# A recorder starved of CPU then slows the run instead of losing samples once the writers'
+# 100-sample history moved past them (the fault suite's fault-free baseline, 2026-12-17:
+# 20 samples of every topic lost at a real-time factor of 0.29).
+ACK_EVERY = 25
+ACK_TIMEOUT_S = 2.0
 LOOP_STATISTICS_LABELS = (
     'samples', 'mean_rate_hz', 'periods_missed', 'command_in_time_ratio', 'latency_p50_s',
     'latency_p99_s', 'latency_max_s', 'command_age_max_s', 'watchdog_samples', 'rejected_commands')
@@ -110,6 +118,9 @@ class ArmSimNode(Node):
                                                  GRAPH_QOS)
         self._status_encoder = MultiArrayEncoder(
             (('statistic', len(graph.PLANT_STATUS_LABELS)),))
+        # The topics each sample's analysis needs (ACK_EVERY); realtime never waits.
+        self._paced = ((self._clock_pub, self._joint_pub, self._motor_pub, self._truth_pub)
+                       + (self._true_pubs or ()) if self.mode == 'lockstep' else ())
         self._stats_period_steps = max(1, int(values['statistics_period'] * 1e9
                                               / self.period_ns))
         # Dual arm: each end effector's pose in its arm's base frame and each wrist's wrench
@@ -282,8 +293,26 @@ class ArmSimNode(Node):
             return False
         if self.plant.step_index % self._stats_period_steps == 0:
             self._publish_status(self.plant_status())
+        if self._paced and self.plant.step_index % ACK_EVERY == 0:
+            self._wait_for_readers()
         self._publish_sample()
         return True
+
+    def _wait_for_readers(self):
+        """Lockstep: block until every reader acknowledged the samples published so far.
+
+        A reader that has not within ACK_TIMEOUT_S (stopped, or gone without its lease
+        expiring yet) is waited for no more: the run goes on, and what that reader missed
+        shows in its own results (a bag's lost samples are reported).
+        """
+        for publisher in self._paced:
+            if not publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S)):
+                self.get_logger().warning(
+                    f'a reader of {publisher.topic_name} did not acknowledge sample '
+                    f'{self.plant.step_index - 1} within {ACK_TIMEOUT_S} s: no longer '
+                    'waiting for the readers (what it misses is its own loss)')
+                self._paced = ()
+                return
 
     def _report_drive(self, drive):
         """Log (throttled) the commands the drive limited and the samples out of range."""
