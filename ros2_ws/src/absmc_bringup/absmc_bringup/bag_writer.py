@@ -37,6 +37,7 @@ import json
 from pathlib import Path
 import struct
 import sys
+import time
 
 from rosbags.interfaces import (Nodetype, Qos, QosDurability, QosHistory, QosLiveliness,
                                 QosReliability, QosTime)
@@ -115,6 +116,10 @@ class _PackedMcapWriter(McapWriter):
         super().__init__(path, compression)
         check_mcap_writer_api(self)
         self.chunk.msgs = _new_indexes()
+        # Close a chunk also when it is this old (s, wall time; None: by size only, the
+        # bytes rosbags writes). A recorder killed by SIGKILL loses only the open chunk.
+        self.chunk_seconds = None
+        self._chunk_opened = time.monotonic()
 
     def write(self, connection, timestamp, data):
         self.message_start_time = min(timestamp, self.message_start_time)
@@ -130,7 +135,8 @@ class _PackedMcapWriter(McapWriter):
         bio.write(_MESSAGE_HEADER.pack(0x05, _MESSAGE_FIELDS + len(data), connection.id, 0,
                                        timestamp, timestamp))
         bio.write(data)
-        if bio.tell() > 2**20:
+        if bio.tell() > 2**20 or (self.chunk_seconds is not None and time.monotonic()
+                                  - self._chunk_opened > self.chunk_seconds):
             self.close_chunk()
 
     def close_chunk(self):
@@ -165,6 +171,8 @@ class _PackedMcapWriter(McapWriter):
         summary.write(struct.pack('<QQ', len(compressed), len(records)))
         self.chunks.append(summary)
         self.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), _new_indexes())
+        self._chunk_opened = time.monotonic()
+        self.bio.flush()   # on disk (the page cache) even if the process is killed next
 
 
 class _PackedWriter(Writer):
@@ -262,6 +270,10 @@ class BagRecording:
         How log times are chosen (module docstring).
     typestore : rosbags Typestore, optional
         Source of message definitions and type hashes (default: Stores.ROS2_JAZZY).
+    chunk_seconds : float, optional
+        Close an MCAP chunk (write it to the file) once it is this old, s of wall time, as
+        well as at 1 MiB; None (default): at 1 MiB only. What a SIGKILL loses is the open
+        chunk: the reader reads a cut file up to its last complete chunk.
 
     Raises
     ------
@@ -269,13 +281,14 @@ class BagRecording:
         For an unknown timestamp mode.
     """
 
-    def __init__(self, path, timestamp='sample', typestore=None):
+    def __init__(self, path, timestamp='sample', typestore=None, chunk_seconds=None):
         if timestamp not in TIMESTAMP_MODES:
             raise BagWriteError(
                 f'timestamp: expected one of {", ".join(TIMESTAMP_MODES)}, got {timestamp!r}')
         self.path = Path(path)
         self.timestamp = timestamp
         self.typestore = typestore or get_typestore(Stores.ROS2_JAZZY)
+        self.chunk_seconds = chunk_seconds
         self.topics = {}
         self.latest_stamp_ns = None
         self._writer = None
@@ -298,6 +311,7 @@ class BagRecording:
             writer.open()
         except (WriterError, OSError) as error:
             raise BagWriteError(f'cannot create bag {str(self.path)!r}: {error}') from None
+        writer.storage.chunk_seconds = self.chunk_seconds
         self._writer = writer
         return self
 

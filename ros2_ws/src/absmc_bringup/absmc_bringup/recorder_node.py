@@ -121,6 +121,10 @@ PARAMETERS = [
 QUIET_PERIOD = 0.1  # s without a message that ends the drain after a stop request
 MAX_BATCH = 1000    # messages kept at most with batch_topic (its publisher may be gone)
 SPIN_SLICE = 0.1    # s per executor call: how soon a signal is noticed
+# An MCAP chunk goes to the file at least this often (s): a recorder killed by SIGKILL
+# leaves a bag that reads up to a quarter second before the kill (the fault suite: one
+# killed at 0.35 s into a run had written nothing, its whole first 1 MiB chunk in memory).
+CHUNK_SECONDS = 0.25
 
 
 def _policy_name(policy):
@@ -188,7 +192,8 @@ class RecorderNode(Node):
         self._warned_types = set()
         self._announced = False
         output = values['output'] or time.strftime('recording_%Y%m%d-%H%M%S')
-        self.recording = BagRecording(output, values['timestamp']).open()
+        self.recording = BagRecording(output, values['timestamp'],
+                                      chunk_seconds=CHUNK_SECONDS).open()
         self._pending = list(self.requested)
         gate = values['start_gate_topic']
         self._gate_topic = self._resolve_topics([gate])[0] if gate else None

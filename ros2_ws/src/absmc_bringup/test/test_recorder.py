@@ -87,6 +87,42 @@ def test_receive_timestamps(tmp_path):
         assert recording.write(clock, clock_bytes(5), lambda: 1234) == 1234
 
 
+_KILLED_WRITER = """
+import os, signal, sys, time
+sys.path.insert(0, sys.argv[3])
+from test_recorder import BagRecording, clock_bytes, TYPES
+chunk = None if sys.argv[2] == 'none' else float(sys.argv[2])
+recording = BagRecording(sys.argv[1], chunk_seconds=chunk).open()
+clock = recording.add_topic('/clock', TYPES['/clock'])
+start = time.monotonic()
+k = 0
+while time.monotonic() - start < 0.4:
+    recording.write(clock, clock_bytes(k * 1_000_000), lambda: 0)
+    k += 1
+    time.sleep(0.0005)
+os.kill(os.getpid(), signal.SIGKILL)
+"""
+
+
+@pytest.mark.parametrize('chunk_seconds', ['none', '0.1'])
+def test_a_recorder_killed_by_sigkill_loses_only_its_open_chunk(tmp_path, chunk_seconds):
+    # The fault suite: a recorder killed 0.35 s into a run had written nothing (its first
+    # 1 MiB chunk still in memory); chunks closed every chunk_seconds reach the file
+    bag = tmp_path / 'bag'
+    result = subprocess.run([sys.executable, '-c', _KILLED_WRITER, str(bag), chunk_seconds,
+                             os.path.dirname(__file__)], capture_output=True, text=True)
+    assert result.returncode == -signal.SIGKILL, result.stderr
+    if chunk_seconds == 'none':
+        with pytest.raises(Exception, match='empty'):
+            read_bag(bag)
+        return
+    with pytest.warns(UserWarning, match='truncated or corrupt'):
+        clock = read_bag(bag)['/clock']
+    # written 0.4 s at ~1 per 0.5 ms: the chunks older than 0.1 s are in the file
+    assert len(clock) > 100, len(clock)
+    assert clock.fields['clock_ns'].tolist() == [k * 1_000_000 for k in range(len(clock))]
+
+
 def test_writer_refusals(tmp_path):
     with pytest.raises(BagWriteError, match='timestamp'):
         BagRecording(tmp_path / 'x', timestamp='wall')
