@@ -322,15 +322,19 @@ if [ "$record" = 1 ] || [ "${record_in_container:-0}" = 1 ]; then
   # In the background, waited for: a Ctrl-C then interrupts `wait`, so this script's trap
   # runs whatever the tool does with it (as a foreground command, bash would pass the
   # Ctrl-C on only if the tool died of it).
+  # Its stderr (warnings, the reason of a refusal) is kept in its log and shown once it
+  # exits, unless it was interrupted: a Ctrl-C while the Python interpreter itself starts,
+  # before any line of the tool runs, prints the interpreter's traceback, which says nothing.
   (trap - INT QUIT; exec ros2 run absmc_analysis bag_metrics "$out/bag" --scenario \
     "$scenario" ${controller:+--controller "$controller"} "${realism_args[@]}" \
-    --out "$out/metrics.json") &
+    --out "$out/metrics.json") 2> "$out/logs/bag_metrics.log" &
   pids[bag_metrics]=$!
   wait "${pids[bag_metrics]}" || code=$?
   unset 'pids[bag_metrics]'
   # A shell started with SIGINT ignored (a background job) cannot trap it: the tool's
   # exit code still tells.
   interrupted_in 130 "$code"
+  cat "$out/logs/bag_metrics.log" >&2
   if [ "$code" = 3 ]; then
     # bag_metrics wrote the metrics, but the run does not evaluate the controller (the
     # plant left its physical range, the watchdog held, the end was not recorded).
