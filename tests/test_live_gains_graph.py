@@ -34,7 +34,10 @@ RUN = ROOT / 'scripts' / 'run_experiment.sh'
 FALLBACK = ROOT / 'scripts' / 'ros2cli_fallback' / 'ros2'
 ENVIRONMENT = subprocess_environment()
 PERIOD_NS = 1_000_000
-DURATION = 8.0   # s of the realtime run
+# s of the realtime run: it must outlast the three `ros2 param set` calls, each a new
+# process that discovers the graph (several seconds apiece on a loaded machine: with 8 s the
+# run had ended before the third, 'Node not found', 2026-12-17)
+DURATION = 25.0
 
 
 def ros2(*args, timeout=60):
