@@ -24,8 +24,10 @@ from absmc_analysis.errors import AnalysisError
 RECORDER_INFO_KEY = 'absmc.recorder'
 
 _MCAP_MAGIC = b'\x89MCAP0\r\n'
+# What mcap raises on damaged bytes; OverflowError: a damaged record length too large for a
+# read (random bytes into a bag recorded with 0.25 s chunks, tests/faults/test_bag_faults.py)
 _READ_ERRORS = (McapError, struct.error, EOFError, ValueError, RuntimeError, OSError,
-                KeyError)
+                KeyError, OverflowError, MemoryError)
 
 
 class BagWarning(UserWarning):
