@@ -72,6 +72,8 @@ def difference(offline, graph):
 def cells(sweep, controllers, seeds):
     found = []
     for path in sorted((sweep / 'cells').glob('*/cell.json')):
+        if path.parent.name.startswith('.'):
+            continue    # a cell being written (or left by a killed sweep)
         cell = json.loads(path.read_text())
         if cell.get('status') == 'ok' and not cell.get('overrides') \
                 and cell['controller'] in controllers and cell['seed'] in seeds:

@@ -214,7 +214,12 @@ def test_interrupt_then_resume_runs_only_missing_cells(tmp_path):
                                stderr=subprocess.PIPE, start_new_session=True)
 
     def done():
-        return sorted((out / 'cells').glob('*/cell.json')) if (out / 'cells').is_dir() else []
+        # pathlib's '*' matches hidden names too: a cell being written (cells/.<hash>-*,
+        # renamed when complete) is not done; seeing it, the test once interrupted a write
+        if not (out / 'cells').is_dir():
+            return []
+        return sorted(path for path in (out / 'cells').glob('*/cell.json')
+                      if not path.parent.name.startswith('.'))
 
     wait_for(lambda: done() or process.poll() is not None, 300, lambda: 'a first cell')
     os.killpg(process.pid, signal.SIGINT)
