@@ -121,6 +121,7 @@ class ArmSimNode(Node):
         # The topics each sample's analysis needs (ACK_EVERY); realtime never waits.
         self._paced = ((self._clock_pub, self._joint_pub, self._motor_pub, self._truth_pub)
                        + (self._true_pubs or ()) if self.mode == 'lockstep' else ())
+        self._ack_timeout = Duration(seconds=ACK_TIMEOUT_S)
         self._stats_period_steps = max(1, int(values['statistics_period'] * 1e9
                                               / self.period_ns))
         # Dual arm: each end effector's pose in its arm's base frame and each wrist's wrench
@@ -306,7 +307,7 @@ class ArmSimNode(Node):
         shows in its own results (a bag's lost samples are reported).
         """
         for publisher in self._paced:
-            if not publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S)):
+            if not publisher.wait_for_all_acked(self._ack_timeout):
                 self.get_logger().warning(
                     f'a reader of {publisher.topic_name} did not acknowledge sample '
                     f'{self.plant.step_index - 1} within {ACK_TIMEOUT_S} s: no longer '
