@@ -14,6 +14,7 @@ A spec is a YAML map (keys of ``set``, ``space`` and ``start`` are the scenario'
     startup_trials: 10              # random trials before TPE models the cost
     tv_weight: 1.0e-5               # w, rad per V/s
     failure_cost: 1.0               # cost of a run that fails, is not valid or diverges
+    cost_error: joint               # joint (default) or ee: the error term, see below
     set: {arm_sim.duration: 8.0}    # the tuning scenario: overrides of every run
     controllers:
       absmc:
@@ -24,7 +25,9 @@ A spec is a YAML map (keys of ``set``, ``space`` and ``start`` are the scenario'
           absmc_controller.pid_rc.phase_lead: [0, 60, int]
 
 The cost of one run is ``rms_error + w * tv_u_per_s`` of joint values (the worst joint for
-several joints) over the evaluation window, capped at ``failure_cost``; a run that raises
+several joints) over the evaluation window, capped at ``failure_cost``; with
+``cost_error: ee`` (a dual-arm plant) the error term is the worst arm's end-effector RMS
+error (m; ``w`` then in m per V/s) and the TV(u)/s still the worst joint's. A run that raises
 (a non-finite command), is not valid (metrics.json's validity) or has a non-finite metric
 costs ``failure_cost``, and its trial stops there (the other seeds are not run). A trial's
 cost is the mean over the seeds. Every controller gets the same seeds, budget, sampler,
@@ -59,12 +62,15 @@ from absmc_experiment.scenario import Scenario
 
 PROG = 'tune'
 SPEC_KEYS = ('scenario', 'seeds', 'trials', 'sampler_seed', 'startup_trials', 'tv_weight',
-             'failure_cost', 'set', 'controllers')
+             'failure_cost', 'cost_error', 'set', 'controllers')
+COST_ERRORS = ('joint', 'ee')
 CONTROLLER_KEYS = ('set', 'start', 'space')
 SEED_KEY = 'realism.seed'
 RESULT_FORMAT = 1
 # Per-seed metrics kept in the result (the worst joint's).
 KEPT_METRICS = ('rms_error', 'max_error', 'tv_u_per_s', 'max_abs_u')
+# ... and the worst arm's, on a dual-arm plant.
+KEPT_ARM_METRICS = ('ee_rms_error_m', 'ee_max_error_m')
 
 
 class Dimension:
@@ -162,6 +168,10 @@ class TuningSpec:
         self.startup_trials = _number(document, 'startup_trials', where, 10, 0, integer=True)
         self.tv_weight = float(_number(document, 'tv_weight', where, 0.0, 0.0))
         self.failure_cost = float(_number(document, 'failure_cost', where, 1.0, 0.0))
+        self.cost_error = document.get('cost_error', 'joint')
+        if self.cost_error not in COST_ERRORS:
+            raise BringupError(f'{where}cost_error: {short_repr(self.cost_error)}; expected '
+                               'one of: ' + ', '.join(COST_ERRORS))
         self.common = _map(document.get('set'), 'set', where)
         controllers = document.get('controllers')
         if not isinstance(controllers, dict) or not controllers:
@@ -232,7 +242,7 @@ class TuningSpec:
         return Scenario(self.base.path, sections)
 
 
-def run_cost(scenario, tv_weight, failure_cost):
+def run_cost(scenario, tv_weight, failure_cost, cost_error='joint'):
     """Cost and metrics of one offline run; (cost, metrics or None, reason or None)."""
     # imported here: importing this module (and the spec's validation) needs no plant run
     from absmc_bringup.offline import metrics_document, run
@@ -246,11 +256,17 @@ def run_cost(scenario, tv_weight, failure_cost):
     validity = document.get('validity') or {'ok': True, 'reasons': []}
     joints = document['per_joint'].values()
     metrics = {m: max(float(j[m]) for j in joints) for m in KEPT_METRICS}
+    arms = (document.get('per_arm') or {}).values()
+    if arms:
+        metrics.update({m: max(float(a[m]) for a in arms) for m in KEPT_ARM_METRICS})
+    elif cost_error == 'ee':
+        return failure_cost, metrics, 'cost_error ee: the run has no per-arm metrics'
     if not validity['ok']:
         return failure_cost, metrics, 'not valid: ' + '; '.join(validity['reasons'])
     if not all(math.isfinite(v) for v in metrics.values()):
         return failure_cost, metrics, 'a non-finite metric'
-    cost = metrics['rms_error'] + tv_weight * metrics['tv_u_per_s']
+    error = metrics['ee_rms_error_m' if cost_error == 'ee' else 'rms_error']
+    cost = error + tv_weight * metrics['tv_u_per_s']
     return min(cost, failure_cost), metrics, None
 
 
@@ -280,7 +296,8 @@ def tune_controller(spec, controller, out_path, stream=None):
         runs, costs = [], []
         for seed in spec.seeds:
             scenario = spec.scenario_for(controller, values, seed)
-            cost, metrics, reason = run_cost(scenario, spec.tv_weight, spec.failure_cost)
+            cost, metrics, reason = run_cost(scenario, spec.tv_weight, spec.failure_cost,
+                                             spec.cost_error)
             runs.append({'seed': seed, 'cost': cost, 'metrics': metrics, 'error': reason})
             costs.append(cost)
             if reason is not None:
