@@ -15,6 +15,7 @@ A spec is a YAML map (keys of ``set``, ``space`` and ``start`` are the scenario'
     tv_weight: 1.0e-5               # w, rad per V/s
     failure_cost: 1.0               # cost of a run that fails, is not valid or diverges
     cost_error: joint               # joint (default) or ee: the error term, see below
+    groups: {large: [0, 1, 7, 8]}   # joint indices, for multiplier keys (below)
     set: {arm_sim.duration: 8.0}    # the tuning scenario: overrides of every run
     controllers:
       absmc:
@@ -23,6 +24,10 @@ A spec is a YAML map (keys of ``set``, ``space`` and ``start`` are the scenario'
         space:                                         # the box
           absmc_controller.absmc.k1: [10.0, 150.0, log]
           absmc_controller.pid_rc.phase_lead: [0, 60, int]
+
+A key ``<section>.<parameter>*<group>`` of ``start`` or ``space`` is a multiplier: the
+array parameter's value (the scenario's, after ``set``) times the value at the group's
+joint indices, the other entries kept; the best trial's resolved keys are ``best.frozen``.
 
 The cost of one run is ``rms_error + w * tv_u_per_s`` of joint values (the worst joint for
 several joints) over the evaluation window, capped at ``failure_cost``; with
@@ -62,7 +67,7 @@ from absmc_experiment.scenario import Scenario
 
 PROG = 'tune'
 SPEC_KEYS = ('scenario', 'seeds', 'trials', 'sampler_seed', 'startup_trials', 'tv_weight',
-             'failure_cost', 'cost_error', 'set', 'controllers')
+             'failure_cost', 'cost_error', 'groups', 'set', 'controllers')
 COST_ERRORS = ('joint', 'ee')
 CONTROLLER_KEYS = ('set', 'start', 'space')
 SEED_KEY = 'realism.seed'
@@ -173,6 +178,13 @@ class TuningSpec:
             raise BringupError(f'{where}cost_error: {short_repr(self.cost_error)}; expected '
                                'one of: ' + ', '.join(COST_ERRORS))
         self.common = _map(document.get('set'), 'set', where)
+        self.groups = _map(document.get('groups'), 'groups', where)
+        for group, indices in self.groups.items():
+            if not isinstance(indices, list) or not indices or not all(
+                    isinstance(i, int) and not isinstance(i, bool) and i >= 0
+                    for i in indices):
+                raise BringupError(f'{where}groups: {group}: {short_repr(indices)}; expected '
+                                   'a non-empty list of joint indices >= 0')
         controllers = document.get('controllers')
         if not isinstance(controllers, dict) or not controllers:
             raise BringupError(f'{where}controllers: expected a map controller -> '
@@ -229,11 +241,40 @@ class TuningSpec:
                                f'{str(error).splitlines()[0]}') from None
         return cls(document, path)
 
-    def scenario_for(self, controller, values, seed):
-        """The tuning scenario of one run: base, spec's set, the controller's set, values."""
+    def resolved(self, controller, values):
+        """Spec's set, the controller's set and values, multiplier keys applied."""
         flat = dict(self.common)
         flat.update(self.controllers[controller]['set'])
-        flat.update(values)
+        scaled = {}
+        for key, value in values.items():
+            if '*' not in key:
+                flat[key] = value
+                continue
+            key, group = key.rsplit('*', 1)
+            if group not in self.groups:
+                raise BringupError(f'{_where(self.path)}{key}*{group}: unknown group '
+                                   f'{group!r}; expected one of: ' + ', '.join(self.groups))
+            if key not in scaled:
+                section, name = key.split('.', 1)
+                base = flat.get(key, self.sections.get(section, {}).get(name))
+                if not isinstance(base, list) or max(self.groups[group]) >= len(base):
+                    raise BringupError(f'{_where(self.path)}{key}*{group}: the scaled value '
+                                       f'{short_repr(base)}; expected an array with an '
+                                       f'entry at every index of group {group}')
+                scaled[key] = [float(v) for v in base]
+            for index in self.groups[group]:
+                scaled[key][index] *= value
+        flat.update(scaled)
+        return flat
+
+    def frozen(self, controller, values):
+        """The scenario keys that a set of values fixes (multipliers resolved)."""
+        keys = {k.rsplit('*', 1)[0] for k in values}
+        return {k: v for k, v in self.resolved(controller, values).items() if k in keys}
+
+    def scenario_for(self, controller, values, seed):
+        """The tuning scenario of one run: base, spec's set, the controller's set, values."""
+        flat = self.resolved(controller, values)
         flat[f'{graph.NODE_CONTROLLER}.controller_type'] = controller
         flat[SEED_KEY] = seed
         sections = {k: dict(v) for k, v in self.sections.items()}
@@ -307,7 +348,8 @@ def tune_controller(spec, controller, out_path, stream=None):
                        'cpu_s': time.process_time() - started})
         best = min(trials, key=lambda t: (t['cost'], t['number']))
         result['best'] = {'number': best['number'], 'cost': best['cost'],
-                          'values': best['values'], 'runs': best['runs']}
+                          'values': best['values'], 'runs': best['runs'],
+                          'frozen': spec.frozen(controller, best['values'])}
         result['cpu_s'] = sum(t['cpu_s'] for t in trials)
         _write_json(out_path, result)
         print(f'{PROG}: {controller} trial {trial.number + 1}/{spec.trials}: cost '
@@ -330,8 +372,9 @@ def _write_json(path, document):
 
 def frozen_yaml(result):
     """The best values of a result as scenario lines, ``<section>.<parameter>: value``."""
+    best = result['best']
     return '\n'.join(f'{key}: {json.dumps(value)}'
-                     for key, value in result['best']['values'].items())
+                     for key, value in best.get('frozen', best['values']).items())
 
 
 def main(argv=None):
