@@ -101,6 +101,46 @@ def test_a_bad_spec_is_one_line(tmp_path, document, message):
     assert message in str(error.value) and '\n' not in str(error.value)
 
 
+def _group_spec(tmp_path, groups, space):
+    return tune.TuningSpec({'scenario': 'paper_sim_realistic', 'seeds': [1000], 'trials': 1,
+                            'groups': groups,
+                            'controllers': {'pid_rc': {'space': space}}}, tmp_path / 's.yaml')
+
+
+def test_a_multiplier_key_scales_the_groups_entries_and_keeps_the_others(tmp_path):
+    spec = _group_spec(tmp_path, {'one': [0]},
+                       {'absmc_controller.pid_rc.kp*one': [0.5, 2.0, 'log'],
+                        'absmc_controller.pid_rc.learning_gain': [0.1, 1.0]})
+    values = {'absmc_controller.pid_rc.kp*one': 1.5,
+              'absmc_controller.pid_rc.learning_gain': 0.25}
+    kp = read_parameter_file(TWIN)['absmc_controller']['pid_rc.kp']
+    frozen = spec.frozen('pid_rc', values)
+    assert frozen == {'absmc_controller.pid_rc.kp': [kp[0] * 1.5],
+                      'absmc_controller.pid_rc.learning_gain': 0.25}
+    # a 3-joint array set by the spec: two groups scale their own joints, one stays
+    spec.common['absmc_controller.pid_rc.kd'] = [1.0, 2.0, 4.0]
+    spec.groups.update({'a': [0], 'b': [2]})
+    resolved = spec.resolved('pid_rc', {'absmc_controller.pid_rc.kd*a': 3.0,
+                                        'absmc_controller.pid_rc.kd*b': 0.5})
+    assert resolved['absmc_controller.pid_rc.kd'] == [3.0, 2.0, 2.0]
+    assert spec.common['absmc_controller.pid_rc.kd'] == [1.0, 2.0, 4.0]
+    with pytest.raises(tune.BringupError, match='unknown group') as error:
+        spec.resolved('pid_rc', {'absmc_controller.pid_rc.kd*c': 2.0})
+    assert '\n' not in str(error.value)
+
+
+@pytest.mark.parametrize('groups, space, message', [
+    ({'one': [-1]}, {'absmc_controller.pid_rc.kp*one': [0.5, 2.0]}, 'groups: one'),
+    ({'far': [3]}, {'absmc_controller.pid_rc.kp*far': [0.5, 2.0]},
+     'an entry at every index of group far'),
+    ({'one': [0]}, {'absmc_controller.pid_rc.period*one': [0.5, 2.0]}, 'expected an array'),
+])
+def test_a_bad_multiplier_is_one_line(tmp_path, groups, space, message):
+    with pytest.raises(tune.BringupError) as error:
+        _group_spec(tmp_path, groups, space)
+    assert message in str(error.value) and '\n' not in str(error.value)
+
+
 def _frozen_keys(spec, controller, result):
     """What the twin must hold for a controller: the best values, the controller's set and
     the spec's controller and observer keys of set (the filter order); not the task."""
