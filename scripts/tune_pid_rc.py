@@ -45,10 +45,10 @@ for _package in sorted(_SRC.glob('*/')):
     if str(_package) not in sys.path:
         sys.path.insert(0, str(_package))
 
-from absmc_analysis.metrics import compute_metrics  # noqa: E402
 from absmc_bringup.offline import run  # noqa: E402
 from absmc_common import graph  # noqa: E402
 from absmc_common.motor_model import MotorJointModel  # noqa: E402
+from absmc_experiment.metrics import compute_metrics  # noqa: E402
 from absmc_experiment.scenario import Scenario  # noqa: E402
 
 LINEARIZATION_POINTS = (0.0, 1.0)  # q0 in rad

@@ -4,8 +4,8 @@ Each function takes metrics documents (metrics.json, offline or from a bag) or t
 asserts one target, with the figures in the message when it fails.
 """
 
-from absmc_analysis.metrics import injected_estimate_error
 from absmc_common import graph
+from absmc_experiment.metrics import injected_estimate_error
 
 
 def arm(document, side):

@@ -11,8 +11,8 @@ import struct
 import pytest
 
 from absmc_analysis import compare
-from absmc_analysis.metrics import Trace
 from absmc_bringup import offline
+from absmc_experiment.metrics import Trace
 from absmc_experiment.scenario import Scenario
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'

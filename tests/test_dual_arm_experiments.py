@@ -25,11 +25,11 @@ import math
 import numpy as np
 import pytest
 
-from absmc_analysis.metrics import ARM_METRIC_UNITS, compute_metrics, ee_error
-from absmc_analysis.metrics import recovery_times
-from absmc_analysis.metrics import reference_holds, Trace
 from absmc_bringup.offline import metrics_document, run
 from absmc_common import graph
+from absmc_experiment.metrics import ARM_METRIC_UNITS, compute_metrics, ee_error
+from absmc_experiment.metrics import recovery_times
+from absmc_experiment.metrics import reference_holds, Trace
 from absmc_experiment.scenario import Scenario
 from arm_sim import dual_arm_plant, payload, rigid_body
 from arm_sim.disturbances import DisturbanceSet

@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from absmc_analysis.metrics import compute_metrics
 from absmc_bringup.offline import metrics_document, run
 from absmc_bringup.paper_table import format_table
 from absmc_common import graph
 from absmc_controller.controllers import CONTROLLER_TYPES
+from absmc_experiment.metrics import compute_metrics
 from absmc_experiment.scenario import Scenario
 
 

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import yaml
 
-from absmc_analysis.metrics import Trace
 from absmc_bringup import offline
+from absmc_experiment.metrics import Trace
 from absmc_experiment.scenario import find_scenario, Scenario
 
 # Whole offline runs (minutes): the full tier only (scripts/test.sh --quick leaves it out).

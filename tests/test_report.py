@@ -17,9 +17,9 @@ from rosbags.typesys import get_typestore, Stores
 import yaml
 
 from absmc_analysis import plots, reevaluate, report, report_figures
-from absmc_analysis.metrics import compute_metrics, Trace
 from absmc_analysis.runs import load_run
 from absmc_bringup import offline
+from absmc_experiment.metrics import compute_metrics, Trace
 from absmc_experiment.scenario import find_scenario, Scenario
 
 ROOT = Path(__file__).resolve().parents[1]

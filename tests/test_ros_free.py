@@ -20,7 +20,7 @@ SRC = ROOT / 'ros2_ws' / 'src'
 
 # Run in the child: block rclpy, check the block holds, import the modules named in argv,
 # then use the vocabulary once.
-CHILD = """
+NO_RCLPY = """
 import importlib
 import importlib.abc
 import sys
@@ -40,6 +40,8 @@ except ImportError:
     pass
 else:
     raise SystemExit('the finder let rclpy through')
+"""
+CHILD = NO_RCLPY + """
 for name in sys.argv[1:]:
     importlib.import_module(name)
 from absmc_experiment.scenario import Scenario
@@ -56,8 +58,33 @@ def modules(package):
                   for path in folder.glob('*.py'))
 
 
-def import_without_rclpy(names):
-    return subprocess.run([sys.executable, '-c', CHILD, *names], capture_output=True,
+# The run evaluation, once: a one-joint trace with a constant error of 0.1 rad, a 250 Hz
+# command and a realism document, through the one metrics-document builder.
+EVALUATE = NO_RCLPY + """
+import numpy as np
+from absmc_experiment.document import metrics_document
+from absmc_experiment.metrics import Trace
+k = 400
+trace = Trace(time=np.arange(k) * 1e-3, joint_names=['joint_1'], position=np.full((k, 1), 0.1),
+              velocity=np.zeros((k, 1)), current=np.zeros((k, 1)),
+              reference=np.zeros((k, 4, 1)),
+              command=np.cos(0.5 * np.pi * np.arange(k)).reshape(k, 1),
+              true_disturbance=np.zeros((k, 2, 1)), scenario='s', controller='absmc')
+document = metrics_document(trace, 0.1, 1e-3, 's', 'offline', realism={'profile': 'p'})
+joint = document['per_joint']['joint_1']
+assert abs(joint['rms_error'] - 0.1) < 1e-12, joint
+assert joint['u_power_share_above_50hz'] > 0.99, joint
+assert document['realism'] == {'profile': 'p'}, document['realism']
+assert 'rclpy' not in sys.modules
+print('evaluated', sorted(m for m in sys.modules if m.startswith('absmc_experiment.')))
+"""
+# The modules that evaluate a run (issue 10: moved from absmc_analysis below it).
+VOCABULARY = ['absmc_experiment.document', 'absmc_experiment.errors',
+              'absmc_experiment.metrics', 'absmc_experiment.realism_signals']
+
+
+def import_without_rclpy(names, code=CHILD):
+    return subprocess.run([sys.executable, '-c', code, *names], capture_output=True,
                           text=True, timeout=300, cwd=ROOT)
 
 
@@ -69,6 +96,12 @@ def test_every_module_imports_without_rclpy(package):
     result = import_without_rclpy(names)
     assert result.returncode == 0, result.stderr[-3000:]
     assert result.stdout.strip() == f'imported {len(names)}'
+
+
+def test_the_trace_metrics_and_document_evaluate_a_run_without_rclpy():
+    result = import_without_rclpy([], EVALUATE)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert result.stdout.strip() == f'evaluated {VOCABULARY}'
 
 
 def test_the_check_fails_on_a_module_that_needs_rclpy():

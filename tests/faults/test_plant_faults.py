@@ -221,7 +221,7 @@ def test_a_late_second_command_is_not_a_watchdog_from_the_start(tmp_path):
     # As found across two hosts under load: the controller's second command came later than
     # command_timeout; the run was then reported as 'the watchdog held 0 V from the start
     # (no command ever arrived)' although commands followed
-    from absmc_analysis.document import run_validity
+    from absmc_experiment.document import run_validity
 
     status, arm, code = _plant_only(tmp_path, {'duration': 0.6, 'command_timeout': 0.05},
                                     _late_commander(1_000_000, 200))
@@ -233,7 +233,7 @@ def test_a_late_second_command_is_not_a_watchdog_from_the_start(tmp_path):
 
 
 def test_huge_realtime_command_is_clamped_to_the_supply(tmp_path):
-    from absmc_analysis.document import plant_status_document
+    from absmc_experiment.document import plant_status_document
 
     status, arm, code = _plant_only(tmp_path, {'duration': 0.5},
                                     _commander(1_000_000, 1e12))
@@ -248,7 +248,7 @@ def test_huge_realtime_command_is_clamped_to_the_supply(tmp_path):
 
 
 def test_plant_out_of_its_physical_range_is_flagged(tmp_path):
-    from absmc_analysis.document import plant_status_document, plant_status_warnings
+    from absmc_experiment.document import plant_status_document, plant_status_warnings
 
     # The limit moved out of the way (a user's choice): the plant leaves its range, here
     # a current bound of 1 kA (the default bound scales with the limit).

@@ -3,7 +3,7 @@
 <package format="3">
   <name>absmc_experiment</name>
   <version>0.1.0</version>
-  <description>Experiment vocabulary (ROS-free): scenarios and their realism section.</description>
+  <description>Experiment vocabulary (ROS-free): scenarios, realism, the Trace, its metrics and the metrics document.</description>
   <maintainer email="absmc-maintainers@example.com">ABSMC maintainers</maintainer>
   <license>Apache-2.0</license>
 

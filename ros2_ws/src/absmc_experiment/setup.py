@@ -16,7 +16,8 @@ setup(
     zip_safe=True,
     maintainer='ABSMC maintainers',
     maintainer_email='absmc-maintainers@example.com',
-    description='Experiment vocabulary (ROS-free): scenarios and their realism section.',
+    description=('Experiment vocabulary (ROS-free): scenarios, realism, the Trace, its metrics '
+                 'and the metrics document.'),
     license='Apache-2.0',
     extras_require={'test': ['pytest']},
     entry_points={

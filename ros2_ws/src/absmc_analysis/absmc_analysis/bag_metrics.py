@@ -1,7 +1,7 @@
 """Metrics of a recorded run, in the schema of the offline runner's metrics.json (ROS-free).
 
 :func:`metrics_from_bag` reads the bag with :func:`absmc_analysis.bag_reader.read_trace`
-and builds its document with :func:`absmc_analysis.document.metrics_document`, the builder
+and builds its document with :func:`absmc_experiment.document.metrics_document`, the builder
 the offline runner uses, with ``source = 'bag'``, so the two can be compared key by key.
 """
 
@@ -9,13 +9,14 @@ import dataclasses
 
 from absmc_analysis.bag_reader import read_bag, read_trace, sample_period_of, with_warnings
 from absmc_analysis.bag_reader import TRACE_OPTIONAL_TOPICS, TRACE_REQUIRED_TOPICS
-from absmc_analysis.document import invalid_run_code, metrics_document, plant_status_warnings
-from absmc_analysis.document import write_document
 from absmc_analysis.errors import AnalysisError
 from absmc_analysis.freshness import command_freshness
-from absmc_analysis.metrics import format_summary
 from absmc_analysis.parameter_changes import format_changes, parameter_changes
 from absmc_common.graph import PLANT_STATUS_LABELS, TOPIC_PARAMETER_CHANGES, TOPIC_PLANT_STATUS
+from absmc_experiment.document import invalid_run_code, metrics_document, plant_status_warnings
+from absmc_experiment.document import write_document
+from absmc_experiment.errors import ExperimentError
+from absmc_experiment.metrics import format_summary
 
 # What a bag's metrics document reads: the trace's topics, the plant status and the
 # parameter changes.
@@ -96,8 +97,9 @@ def metrics_from_bag(bag_path, evaluation_start, scenario_name, controller,
     Raises
     ------
     AnalysisError
-        For an unreadable bag, a missing topic, misaligned topics or a window with fewer
-        than two samples.
+        For an unreadable bag, a missing topic, misaligned topics.
+    absmc_experiment.errors.ExperimentError
+        For a window with fewer than two samples (AnalysisError when the bag has warnings).
     """
     data = read_bag(bag_path, BAG_METRICS_TOPICS, required=TRACE_REQUIRED_TOPICS)
     if uses_observer is None:
@@ -144,7 +146,7 @@ def bag_document(data, trace, evaluation_start, scenario_name, uses_observer=Non
         document = metrics_document(trace, evaluation_start, sample_period_of(data),
                                     scenario_name, 'bag', experiment,
                                     recorded_plant_status(data), realism, extra, lost)
-    except AnalysisError as error:
+    except ExperimentError as error:
         raise with_warnings(error, data.warnings) from None   # a cut bag explains an error
     if document['plant_status'] is None:
         document['bag_warnings'].append(f'no plant status recorded ({TOPIC_PLANT_STATUS})')

@@ -1,9 +1,9 @@
-"""Read a recorded run as a :class:`~absmc_analysis.metrics.Trace` (ROS-free).
+"""Read a recorded run as a :class:`~absmc_experiment.metrics.Trace` (ROS-free).
 
 The bag's files are found by absmc_analysis.bag_files and decoded by
 absmc_analysis.bag_decode (only ``mcap`` and ``rosbags``, no rclpy).
 
-Alignment of a run into a :class:`~absmc_analysis.metrics.Trace` (:func:`read_trace`):
+Alignment of a run into a :class:`~absmc_experiment.metrics.Trace` (:func:`read_trace`):
 /joint_states carries the sample time t_k in its header stamp; the Float64MultiArray topics
 carry no stamp. In a lockstep run every node publishes exactly one message per sample, in
 sample order, on reliable topics, so **the i-th message of each topic belongs to the i-th
@@ -37,8 +37,8 @@ import numpy as np
 from absmc_analysis.bag_decode import read_bag
 from absmc_analysis.bag_files import add_warning as _warn
 from absmc_analysis.errors import AnalysisError
-from absmc_analysis.metrics import Trace
 from absmc_common import graph
+from absmc_experiment.metrics import Trace
 
 # The graph's topics (absmc_common.graph: ROS-free).
 TOPIC_CLOCK = graph.TOPIC_CLOCK

@@ -2,12 +2,12 @@
 
 Drawn by the report for a run whose plant is not ideal (its trace holds the sensors'
 ``measured_*`` beside the truth, or its metrics.json a ``realism`` section), and by compare
-for two or more such runs; the numbers come from :mod:`absmc_analysis.realism_signals`.
+for two or more such runs; the numbers come from :mod:`absmc_experiment.realism_signals`.
 Matplotlib's Agg backend through :mod:`absmc_analysis.plots`, no pyplot.
 
 - ``measured_vs_true.png`` / ``measurement_error.png``: per joint, the true and measured
   position, velocity and current, and measured - true, over a short zoom around a
-  reference reversal (:func:`absmc_analysis.realism_signals.zoom_span`);
+  reference reversal (:func:`absmc_experiment.realism_signals.zoom_span`);
 - ``effort_spectrum.png``: per joint, u(t) over the evaluation window and its one-sided
   amplitude spectrum (Hann window, log axes), the chattering band (above
   CHATTER_BAND_HZ) shaded and its share of the power stated;
@@ -21,7 +21,7 @@ Matplotlib's Agg backend through :mod:`absmc_analysis.plots`, no pyplot.
 import numpy as np
 
 from absmc_analysis import plots
-from absmc_analysis import realism_signals as signals
+from absmc_experiment import realism_signals as signals
 
 STACKED_REVERSALS = 4
 ZOOM_WIDTH = 0.2     # s
@@ -44,8 +44,8 @@ def plot_measured(trace, path, window_start=None, title='', error=False):
 
     Parameters
     ----------
-    trace : absmc_analysis.metrics.Trace
-        With ``measured_*`` (:func:`absmc_analysis.realism_signals.measured_pairs`).
+    trace : absmc_experiment.metrics.Trace
+        With ``measured_*`` (:func:`absmc_experiment.realism_signals.measured_pairs`).
     path : Path
         PNG to write.
     window_start : float, optional

@@ -34,8 +34,8 @@ import numpy as np
 
 from absmc_analysis import plots
 from absmc_analysis.errors import AnalysisError
-from absmc_analysis.metrics import compute_metrics
 from absmc_common.errors import AbsmcError
+from absmc_experiment.metrics import compute_metrics
 
 PROG = 'reevaluate'
 _OBSERVER_METRICS = ('ndo_rms_error_d2', 'ndo_rms_error_d3', 'ndo_rel_rms_d2',

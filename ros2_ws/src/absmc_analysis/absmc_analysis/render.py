@@ -22,7 +22,7 @@ from matplotlib.figure import Figure
 import numpy as np
 
 from absmc_analysis.errors import AnalysisError
-from absmc_analysis.metrics import ARM_SIDES, ee_error, Trace
+from absmc_experiment.metrics import ARM_SIDES, ee_error, Trace
 
 SNAPSHOTS = 4                       # instants of the robot picture
 IMAGE_SIZE = (480, 400)             # width, height of each snapshot in pixels

@@ -7,14 +7,14 @@ Usage::
 
 The run is a rosbag2 bag (directory, its metadata.yaml or a bare .mcap file; read with
 :mod:`absmc_analysis.bag_reader`, lockstep alignment by message order), a ``trace.npz``
-(:meth:`absmc_analysis.metrics.Trace.save`), or a results directory holding
+(:meth:`absmc_experiment.metrics.Trace.save`), or a results directory holding
 ``metrics.json`` with ``trace.npz`` or a bag (what the offline runner and
 run_experiment.sh write).
 
 Outputs in DIR (default: ``<run>_report`` next to the run; ``report`` inside a results
 directory):
 
-- ``metrics.json``: built by ``absmc_analysis.document.metrics_document`` (as the offline
+- ``metrics.json``: built by ``absmc_experiment.document.metrics_document`` (as the offline
   runner and bag_metrics build theirs), computed on the full-rate samples over
   t >= evaluation start, with ``source`` ``bag`` or ``trace``;
 - ``report.md`` with the figures (the paper's Figs. 4-6, 8-12 and 14 for the
@@ -47,7 +47,6 @@ import sys
 import time
 
 from absmc_analysis import plots, plots_realism
-from absmc_analysis.document import EXPERIMENT_OPTIONS, metrics_document
 from absmc_analysis.errors import AnalysisError
 from absmc_analysis.parameter_changes import format_changes
 from absmc_analysis.report_figures import make_figures
@@ -55,6 +54,8 @@ from absmc_analysis.runs import (default_out_dir, load_run, resolve_settings,
                                  scenario_settings, uses_observer)
 from absmc_common.cli import interrupted
 from absmc_common.errors import AbsmcError
+from absmc_experiment.document import EXPERIMENT_OPTIONS, metrics_document
+from absmc_experiment.errors import ExperimentError
 
 PROG = 'report'
 
@@ -218,7 +219,7 @@ def report(path, out_dir=None, scenario=None, controller=None, evaluation_start=
     trace = run.trace
     try:
         document, observer_used = run_document(run, settings)
-    except AnalysisError as error:
+    except ExperimentError as error:    # the metrics' own, or the bag's AnalysisError
         if not run.warnings:
             raise
         # A cut bag explains an empty window: say so in the error (issue 13, defect 11).

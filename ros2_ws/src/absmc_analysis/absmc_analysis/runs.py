@@ -1,7 +1,7 @@
 """Finding and reading a run for the report, compare and reevaluate (ROS-free).
 
 A run is a rosbag2 bag (directory, its metadata.yaml or a bare .mcap file), a ``trace.npz``
-(:meth:`absmc_analysis.metrics.Trace.save`), or a results directory holding
+(:meth:`absmc_experiment.metrics.Trace.save`), or a results directory holding
 ``metrics.json`` with ``trace.npz`` or a bag (what the offline runner and
 run_experiment.sh write). :func:`locate` tells them apart (what is a bag directory and what
 an MCAP file's first bytes are is absmc_analysis.bag_files'), :func:`load_run` reads one
@@ -20,8 +20,8 @@ import numpy as np
 
 from absmc_analysis.bag_files import is_bag_dir, looks_like_mcap
 from absmc_analysis.errors import AnalysisError
-from absmc_analysis.metrics import Trace
 from absmc_common.graph import EXPERIMENT_PARAMETERS
+from absmc_experiment.metrics import Trace
 
 _ZIP_MAGIC = b'PK\x03\x04'
 _DEFAULTS = {p.name: p.default for p in EXPERIMENT_PARAMETERS}
@@ -141,7 +141,8 @@ def _check_shapes(trace, path):
 
 
 def load_trace(path):
-    """Read a trace .npz, turning every decoding failure into an AnalysisError."""
+    """Read a trace .npz; every decoding failure an ExperimentError (an AnalysisError, or
+    Trace.load's own)."""
     try:
         trace = Trace.load(path)
     except (zipfile.BadZipFile, zlib.error, EOFError, KeyError, ValueError, OSError) as error:

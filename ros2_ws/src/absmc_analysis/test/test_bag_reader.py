@@ -12,7 +12,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from absmc_analysis.bag_files import BagWarning
 from absmc_analysis.bag_metrics import metrics_from_bag
 from absmc_analysis.bag_reader import AnalysisError, read_bag, read_trace
-from absmc_analysis.metrics import compute_metrics, METRIC_UNITS
+from absmc_experiment.metrics import compute_metrics, METRIC_UNITS
 from synthetic_bags import DUAL_ARM_TOPICS, labelled, NAMES, STORE, synthetic_run, TOPICS
 from synthetic_bags import write_bag
 

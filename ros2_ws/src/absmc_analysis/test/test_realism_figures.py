@@ -5,10 +5,11 @@ compare of offline runs: tests/test_realism_report.py)."""
 import numpy as np
 import pytest
 
-from absmc_analysis import plots_realism, realism_signals as signals
-from absmc_analysis.document import metrics_document
-from absmc_analysis.errors import AnalysisError
-from absmc_analysis.metrics import METRIC_UNITS, Trace
+from absmc_analysis import plots_realism
+from absmc_experiment import realism_signals as signals
+from absmc_experiment.document import metrics_document
+from absmc_experiment.errors import ExperimentError
+from absmc_experiment.metrics import METRIC_UNITS, Trace
 
 
 # --- spectrum ------------------------------------------------------------------------------
@@ -51,11 +52,11 @@ def test_spectrum_of_a_constant_has_no_share_and_bad_input_is_refused():
     f, a, power = signals.amplitude_spectrum(np.full(100, 2.5), 1e-3)
     assert np.all(a == 0.0)
     assert np.isnan(signals.band_share(f, power, 50.0))
-    with pytest.raises(AnalysisError, match='at least 4 samples'):
+    with pytest.raises(ExperimentError, match='at least 4 samples'):
         signals.amplitude_spectrum(np.zeros(3), 1e-3)
-    with pytest.raises(AnalysisError, match='sample period 0.0'):
+    with pytest.raises(ExperimentError, match='sample period 0.0'):
         signals.amplitude_spectrum(np.zeros(10), 0.0)
-    with pytest.raises(AnalysisError, match='finite'):
+    with pytest.raises(ExperimentError, match='finite'):
         signals.amplitude_spectrum(np.r_[np.zeros(9), np.nan], 1e-3)
 
 
@@ -136,7 +137,7 @@ def test_measured_pairs_are_the_signals_the_trace_measured():
     assert not plots_realism.is_realistic(ideal, {'realism': None})
     assert plots_realism.is_realistic(ideal, {'realism': {'profile': 'realistic'}})
     trace.measured_velocity = np.zeros((5, 1))
-    with pytest.raises(AnalysisError, match=r'measured_velocity has shape \(5, 1\)'):
+    with pytest.raises(ExperimentError, match=r'measured_velocity has shape \(5, 1\)'):
         signals.measured_pairs(trace)
 
 

@@ -31,15 +31,15 @@ import sys
 
 import numpy as np
 
-from absmc_analysis import document as metrics_json
-from absmc_analysis.document import invalid_run_code, plant_status_warnings, write_document
-from absmc_analysis.metrics import ARM_SIDES, format_summary, Trace
 from absmc_bringup.errors import BringupError
 from absmc_common import graph
 from absmc_common.cli import interrupted
 from absmc_common.errors import AbsmcError
 from absmc_common.timing import ns_to_s
 from absmc_controller.controllers import CONTROLLER_TYPES
+from absmc_experiment import document as metrics_json
+from absmc_experiment.document import invalid_run_code, plant_status_warnings, write_document
+from absmc_experiment.metrics import ARM_SIDES, format_summary, Trace
 from absmc_experiment.realism import add_realism_arguments
 from absmc_experiment.scenario import close_cores, Scenario
 
@@ -262,7 +262,7 @@ class _CartesianRecorder:
 def metrics_document(trace, scenario, source):
     """The metrics.json document of a run of ``scenario`` (schema in docs/analysis.md).
 
-    Built by absmc_analysis.document.metrics_document, as bag_metrics and report build
+    Built by absmc_experiment.document.metrics_document, as bag_metrics and report build
     theirs. Dual-arm runs add ``per_arm`` (end-effector metrics, with ``per_arm_units``)
     and, with a carried box, ``box`` (with ``box_units``); see docs/experiments.md. A
     realistic run says how its plant differs from the nominal one (``realism``).

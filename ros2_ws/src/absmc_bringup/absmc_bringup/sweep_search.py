@@ -102,7 +102,7 @@ def check(spec, spec_path):
 
 
 def _metric_names():
-    from absmc_analysis.metrics import METRIC_UNITS
+    from absmc_experiment.metrics import METRIC_UNITS
     return METRIC_UNITS
 
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import yaml
 
-from absmc_analysis.metrics import compute_metrics, Trace
 from absmc_bringup import offline
 from absmc_controller.controllers import CONTROLLER_TYPES
+from absmc_experiment.metrics import compute_metrics, Trace
 from absmc_experiment.scenario import find_scenario, Scenario
 
 PER_JOINT_METRICS = ('rms_error', 'max_error', 'itae', 'tv_u_per_s', 'rms_du_dt', 'max_abs_u',

@@ -4,4 +4,9 @@ from absmc_common.errors import AbsmcError
 
 
 class ExperimentError(AbsmcError):
-    """Bad scenario: unknown file or name, bad section, key or value, a core that refuses."""
+    """Bad scenario (file, name, section, key, value, a core that refuses) or bad run data.
+
+    Bad run data: a trace that cannot be read, an evaluation window with fewer than two
+    samples, signals of the wrong shape. absmc_analysis' AnalysisError (bags, reports)
+    subclasses it.
+    """

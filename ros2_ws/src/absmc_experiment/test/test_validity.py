@@ -2,9 +2,9 @@
 
 import pytest
 
-from absmc_analysis.document import invalid_run_code, MAX_WATCHDOG_SHARE
-from absmc_analysis.document import plant_status_document
 from absmc_common.graph import PLANT_STATUS_LABELS
+from absmc_experiment.document import invalid_run_code, MAX_WATCHDOG_SHARE
+from absmc_experiment.document import plant_status_document
 
 
 def _status(**values):

@@ -13,7 +13,7 @@ The pure parts of the realism figures (:mod:`absmc_analysis.plots_realism`):
 
 import numpy as np
 
-from absmc_analysis.errors import AnalysisError
+from absmc_experiment.errors import ExperimentError
 
 # The chattering band: command power above this frequency in Hz (a 1 kHz loop's upper half
 # decade; the shipped tasks move below 1 Hz).
@@ -41,7 +41,7 @@ def measured_pairs(trace):
 
     Parameters
     ----------
-    trace : absmc_analysis.metrics.Trace
+    trace : absmc_experiment.metrics.Trace
 
     Returns
     -------
@@ -57,8 +57,8 @@ def measured_pairs(trace):
             continue
         true, measured = np.asarray(true, float), np.asarray(measured, float)
         if measured.shape != true.shape:
-            raise AnalysisError(f'{measured_key} has shape {measured.shape}, expected '
-                                f'{true.shape} as {true_key}')
+            raise ExperimentError(f'{measured_key} has shape {measured.shape}, expected '
+                                  f'{true.shape} as {true_key}')
         pairs.append((label, unit, true, measured))
     return pairs
 
@@ -110,17 +110,17 @@ def amplitude_spectrum(values, sample_period):
 
     Raises
     ------
-    AnalysisError
+    ExperimentError
         For fewer than 4 samples, a non-positive sample period or non-finite samples.
     """
     x = np.asarray(values, float)
     if x.ndim != 1 or x.size < 4:
-        raise AnalysisError(f'a spectrum needs at least 4 samples of one signal, got shape '
-                            f'{x.shape}')
+        raise ExperimentError(f'a spectrum needs at least 4 samples of one signal, got shape '
+                              f'{x.shape}')
     if not sample_period > 0.0:
-        raise AnalysisError(f'sample period {sample_period!r} s: expected a positive value')
+        raise ExperimentError(f'sample period {sample_period!r} s: expected a positive value')
     if not np.all(np.isfinite(x)):
-        raise AnalysisError('a spectrum needs finite samples (the signal has NaN or inf)')
+        raise ExperimentError('a spectrum needs finite samples (the signal has NaN or inf)')
     window = hann(x.size)
     spectrum = np.fft.rfft((x - x.mean()) * window)
     frequency = np.fft.rfftfreq(x.size, sample_period)
@@ -183,7 +183,7 @@ def effort_spectrum(trace, joint, window_start=None, window_end=None):
 
     Parameters
     ----------
-    trace : absmc_analysis.metrics.Trace
+    trace : absmc_experiment.metrics.Trace
     joint : int
         Joint index.
     window_start, window_end : float, optional
@@ -206,7 +206,7 @@ def realism_metrics(trace, window):
 
     Parameters
     ----------
-    trace : absmc_analysis.metrics.Trace
+    trace : absmc_experiment.metrics.Trace
     window : sequence of float
         [start, end] of the evaluation window in s.
 
@@ -281,7 +281,7 @@ def reference_reversals(trace, joint, window_start=None, half_width=None, count=
 
     Parameters
     ----------
-    trace : absmc_analysis.metrics.Trace
+    trace : absmc_experiment.metrics.Trace
     joint : int
     window_start : float, optional
         Evaluation start in s.
@@ -309,7 +309,7 @@ def reversal_stats(trace, joint, reversal_time, half_width):
 
     Parameters
     ----------
-    trace : absmc_analysis.metrics.Trace
+    trace : absmc_experiment.metrics.Trace
     joint : int
     reversal_time, half_width : float
         The span [t_r - half_width, t_r + half_width] in s.

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from absmc_analysis.errors import AnalysisError
+from absmc_experiment.errors import ExperimentError
 
 METRIC_UNITS = {
     'rms_error': 'rad',
@@ -156,14 +156,14 @@ class Trace:
         try:
             data = np.load(path, allow_pickle=False)
         except (OSError, ValueError) as error:
-            raise AnalysisError(f'cannot read trace {str(path)!r}: {error}') from None
+            raise ExperimentError(f'cannot read trace {str(path)!r}: {error}') from None
         if not isinstance(data, np.lib.npyio.NpzFile):
-            raise AnalysisError(f'cannot read trace {str(path)!r}: not an .npz archive')
+            raise ExperimentError(f'cannot read trace {str(path)!r}: not an .npz archive')
         with data:
             missing = [key for key in _TRACE_KEYS if key not in data.files]
             if missing:
-                raise AnalysisError(f'cannot read trace {str(path)!r}: no array '
-                                    + ', '.join(missing))
+                raise ExperimentError(f'cannot read trace {str(path)!r}: no array '
+                                      + ', '.join(missing))
             optional = {key: data[key] for key in _OPTIONAL_KEYS if key in data}
             return cls(time=data['time'], joint_names=[str(n) for n in data['joint_names']],
                        position=data['position'], velocity=data['velocity'],
@@ -214,14 +214,14 @@ def compute_metrics(trace, window_start=5.0, window_end=None, disturbance_window
 
     Raises
     ------
-    AnalysisError
+    ExperimentError
         When the window holds fewer than two samples.
     """
     t = np.asarray(trace.time, float)
     end = t[-1] if window_end is None else window_end
     mask = (t >= window_start - 1e-12) & (t <= end + 1e-12)
     if np.count_nonzero(mask) < 2:
-        raise AnalysisError(
+        raise ExperimentError(
             f'evaluation window [{window_start}, {end}] s holds fewer than two samples of a '
             f'run spanning [{t[0] if t.size else "?"}, {t[-1] if t.size else "?"}] s')
     tw = t[mask]
@@ -302,11 +302,11 @@ def ee_error(trace):
 
     Raises
     ------
-    AnalysisError
+    ExperimentError
         When the trace has no end-effector positions or references.
     """
     if trace.ee_position is None or trace.ee_reference is None:
-        raise AnalysisError('the trace holds no end-effector positions and references')
+        raise ExperimentError('the trace holds no end-effector positions and references')
     return np.linalg.norm(np.asarray(trace.ee_position, float)
                           - np.asarray(trace.ee_reference, float), axis=-1)
 
@@ -314,11 +314,11 @@ def ee_error(trace):
 def _windows(disturbance_windows):
     values = [float(v) for v in disturbance_windows]
     if len(values) % 2:
-        raise AnalysisError(f'disturbance windows must be [start, end] pairs, got {values}')
+        raise ExperimentError(f'disturbance windows must be [start, end] pairs, got {values}')
     pairs = list(zip(values[0::2], values[1::2]))
     for start, end in pairs:
         if end < start:
-            raise AnalysisError(f'disturbance window [{start}, {end}] s ends before it starts')
+            raise ExperimentError(f'disturbance window [{start}, {end}] s ends before it starts')
     return pairs
 
 
@@ -491,9 +491,9 @@ def injected_estimate_error(trace, baseline, joint, injected, start, end):
         RMS(estimate - injected) / RMS(injected) over the window.
     """
     if trace.estimated_disturbance is None or baseline.estimated_disturbance is None:
-        raise AnalysisError('both runs need an observer estimate')
+        raise ExperimentError('both runs need an observer estimate')
     if trace.time.shape != baseline.time.shape or not np.allclose(trace.time, baseline.time):
-        raise AnalysisError('the run and its baseline must have the same samples')
+        raise ExperimentError('the run and its baseline must have the same samples')
     j = trace.joint_names.index(joint)
     t = np.asarray(trace.time, float)
     mask = (t >= start - 1e-12) & (t <= end + 1e-12)
@@ -502,7 +502,7 @@ def injected_estimate_error(trace, baseline, joint, injected, start, end):
     injected = np.broadcast_to(np.asarray(injected, float), t.shape)[mask]
     truth_rms = _rms(injected)
     if not truth_rms > 0.0:
-        raise AnalysisError('the injected disturbance is zero over the window')
+        raise ExperimentError('the injected disturbance is zero over the window')
     return _rms(estimate - injected) / truth_rms
 
 

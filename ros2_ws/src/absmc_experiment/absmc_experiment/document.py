@@ -9,9 +9,9 @@ import json
 from pathlib import Path
 import sys
 
-from absmc_analysis.metrics import ARM_METRIC_UNITS, BOX_METRIC_UNITS, compute_metrics
-from absmc_analysis.metrics import METRIC_UNITS
-from absmc_analysis.realism_signals import REALISM_METRIC_UNITS, realism_metrics
+from absmc_experiment.metrics import ARM_METRIC_UNITS, BOX_METRIC_UNITS, compute_metrics
+from absmc_experiment.metrics import METRIC_UNITS
+from absmc_experiment.realism_signals import REALISM_METRIC_UNITS, realism_metrics
 
 # The experiment section's keys that shape the metrics (besides evaluation_start).
 EXPERIMENT_OPTIONS = ('disturbance_windows', 'recovery_tolerance', 'waypoint_holds')
@@ -24,7 +24,7 @@ def metrics_document(trace, evaluation_start, sample_period, scenario_name, sour
 
     Parameters
     ----------
-    trace : absmc_analysis.metrics.Trace
+    trace : absmc_experiment.metrics.Trace
         The run, full rate; ``trace.controller`` is recorded.
     evaluation_start : float
         Start of the evaluation window in s.
@@ -34,7 +34,7 @@ def metrics_document(trace, evaluation_start, sample_period, scenario_name, sour
         Recorded as given (source: 'offline', 'bag', 'trace', ...).
     experiment : dict, optional
         The scenario's experiment section; its EXPERIMENT_OPTIONS shape the per-arm and box
-        metrics (absmc_analysis.metrics.compute_metrics' defaults where absent).
+        metrics (absmc_experiment.metrics.compute_metrics' defaults where absent).
     plant_status : dict, optional
         The plant's counters (absmc_common.graph.PLANT_STATUS_LABELS); None: not known.
     realism : dict, optional
@@ -55,11 +55,11 @@ def metrics_document(trace, evaluation_start, sample_period, scenario_name, sour
         ``per_arm_units`` and ``per_arm``, with a carried box ``box_units`` and ``box``;
         ``plant_status``, ``physical_range`` and ``validity`` (:func:`plant_status_document`);
         ``realism`` when given (and then the per-joint ``u_power_share_above_50hz``,
-        absmc_analysis.realism_signals.realism_metrics).
+        absmc_experiment.realism_signals.realism_metrics).
 
     Raises
     ------
-    AnalysisError
+    ExperimentError
         From compute_metrics (a window with fewer than two samples, ...).
     """
     options = {key: (experiment or {})[key] for key in EXPERIMENT_OPTIONS

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from absmc_analysis.errors import AnalysisError
-from absmc_analysis.metrics import compute_metrics, METRIC_UNITS, Trace
+from absmc_experiment.errors import ExperimentError
+from absmc_experiment.metrics import compute_metrics, METRIC_UNITS, Trace
 
 
 def make_trace(time, error, command=None, truth=None, estimate=None, reference=None):
@@ -105,7 +105,7 @@ def test_observer_metrics_are_none_without_observer():
 @pytest.mark.parametrize('start, end', [(5.0, None), (0.95, None), (0.2, 0.1), (0.45, 0.45)])
 def test_window_too_short(start, end):
     time = np.arange(10) * 0.1                              # 0 .. 0.9 s
-    with pytest.raises(AnalysisError, match='fewer than two samples'):
+    with pytest.raises(ExperimentError, match='fewer than two samples'):
         compute_metrics(make_trace(time, np.zeros(10)), start, end)
 
 
@@ -145,7 +145,7 @@ def test_unreadable_trace_is_an_analysis_error(tmp_path, content):
     path = tmp_path / 'trace.npz'
     if content is not None:
         path.write_bytes(content)
-    with pytest.raises(AnalysisError, match='cannot read trace'):
+    with pytest.raises(ExperimentError, match='cannot read trace'):
         Trace.load(path)
 
 
@@ -155,14 +155,15 @@ def test_trace_missing_an_array_is_an_analysis_error(tmp_path):
     with np.load(tmp_path / 'full.npz') as data:
         arrays = {key: data[key] for key in data.files if key != 'command'}
     np.savez(tmp_path / 'partial.npz', **arrays)
-    with pytest.raises(AnalysisError, match="cannot read trace .*partial.npz': no array command"):
+    with pytest.raises(ExperimentError,
+                       match="cannot read trace .*partial.npz': no array command"):
         Trace.load(tmp_path / 'partial.npz')
 
 
 def test_plain_npy_is_not_a_trace(tmp_path):
     path = tmp_path / 'array.npy'
     np.save(path, np.zeros(3))
-    with pytest.raises(AnalysisError, match='not an .npz archive'):
+    with pytest.raises(ExperimentError, match='not an .npz archive'):
         Trace.load(path)
 
 
