@@ -29,8 +29,10 @@ the CDR bytes recorded (rclpy publishers accept serialized bytes), so nothing is
 
 ``--delay`` waits before the first message (for subscribers to match), ``--loop`` starts
 again at the end (the log-time base restarts). The node finishes after the last message
-(exit code 0); SIGINT or SIGTERM stops it cleanly; a bad bag or option is one line
-``player: error: ...`` with exit code 2.
+(exit code 0, 1 when publishing failed) and prints what it published; SIGINT or SIGTERM
+stops it cleanly (exit code 0, nothing printed); a bad bag or option is one line
+``player: error: ...`` with exit code 2. The node runs through
+absmc_ros.ros_node.run_nodes, as every node does (its ``finished`` and ``finish``).
 
 A damaged bag is read as ``report`` reads it (:class:`absmc_analysis.bag_files.
 MessageStream`): a file cut or corrupt after some messages plays the messages before the
@@ -46,9 +48,7 @@ import sys
 import threading
 import time
 
-import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
                        ReliabilityPolicy)
@@ -56,7 +56,7 @@ from rclpy.task import Future
 
 from absmc_bringup.errors import BringupError
 from absmc_common.errors import AbsmcError
-from absmc_ros.ros_node import make_executor
+from absmc_ros.ros_node import run_nodes
 
 PROG = 'player'
 DEFAULT_DEPTH = 100
@@ -288,6 +288,8 @@ class PlayerNode(Node):
     ----------
     finished : rclpy.task.Future
         Done with the exit code (0) after the last message, or 1 when publishing failed.
+    elapsed : float or None
+        Wall time from the start to the end of the playback (s), once finished.
     published : dict
         Topic -> messages published.
     rebased : int
@@ -310,6 +312,7 @@ class PlayerNode(Node):
         self.max_gap = max_gap
         self.rebased = 0
         self.finished = Future()
+        self.elapsed = None
         self.published = {topic: 0 for topic in self.bag.topics}
         self.failed = None
         self._stop = threading.Event()
@@ -321,6 +324,7 @@ class PlayerNode(Node):
         self.get_logger().info(
             f'playing {len(self._playback_publishers)} topics of {self.bag.path} {how}'
             + (', looping' if loop else ''))
+        self._start = time.monotonic()
         self._thread = threading.Thread(target=self._play, name='player', daemon=True)
         self._thread.start()
 
@@ -339,6 +343,7 @@ class PlayerNode(Node):
                 code = 1
         finally:
             if not self.finished.done():
+                self.elapsed = time.monotonic() - self._start
                 self.finished.set_result(code)
 
     def _play_once(self):
@@ -377,6 +382,30 @@ class PlayerNode(Node):
                     return
             publishers[topic].publish(data)
             published[topic] += 1
+
+    def finish(self, code):
+        """After a playback to its end, print its account; the exit code (run_nodes hook).
+
+        The account: the playback's failure and the bag's error or warning
+        (:meth:`RecordedBag.account`; an error makes the code 2), then what was published.
+        After a stop request nothing is printed and ``code`` is returned unchanged.
+        """
+        if not self.finished.done():
+            return code
+        if self.failed:
+            print(f'{PROG}: error: {self.failed}', file=sys.stderr)
+        error, warning = self.bag.account()
+        if error:
+            print(f'{PROG}: error: {error}', file=sys.stderr)
+            code = 2
+        elif warning:
+            print(f'{PROG}: warning: {warning}', file=sys.stderr)
+        total = sum(self.published.values())
+        jumps = (f' ({self.rebased} jumps in the log times started new timelines)'
+                 if self.rebased else '')
+        print(f'{PROG}: published {total} messages on {len(self.published)} topics in '
+              f'{self.elapsed:.2f} s{jumps}', flush=True)
+        return code
 
     def stop(self):
         """Stop publishing (the thread ends after the message in flight)."""
@@ -420,46 +449,14 @@ def parse_arguments(argv):
 def main(args=None):
     """Play a bag until its end (or forever with --loop); return the exit code."""
     from rclpy.utilities import remove_ros_args
-    argv = remove_ros_args(args=sys.argv if args is None else args)[1:]
-    options = parse_arguments(argv)
-    rclpy.init(args=sys.argv if args is None else args)
-    node = None
-    code = 0
-    try:
-        node = PlayerNode(options.bag, options.topics,
+    args = sys.argv if args is None else args
+    options = parse_arguments(remove_ros_args(args=args)[1:])
+
+    def player():
+        return PlayerNode(options.bag, options.topics,
                           None if options.as_fast_as_possible else options.rate,
                           options.loop, options.delay, options.max_gap)
-        executor = make_executor()
-        executor.add_node(node)
-        start = time.monotonic()
-        # Short spins, as absmc_ros.ros_node.run_node: a signal is noticed within 0.2 s.
-        while rclpy.ok() and not node.finished.done():
-            executor.spin_until_future_complete(node.finished, timeout_sec=0.2)
-        if node.finished.done():
-            code = node.finished.result() or 0
-            if node.failed:
-                print(f'{PROG}: error: {node.failed}', file=sys.stderr)
-            error, warning = node.bag.account()
-            if error:
-                print(f'{PROG}: error: {error}', file=sys.stderr)
-                code = 2
-            elif warning:
-                print(f'{PROG}: warning: {warning}', file=sys.stderr)
-            total = sum(node.published.values())
-            jumps = (f' ({node.rebased} jumps in the log times started new timelines)'
-                     if node.rebased else '')
-            print(f'{PROG}: published {total} messages on {len(node.published)} topics in '
-                  f'{time.monotonic() - start:.2f} s{jumps}', flush=True)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except AbsmcError as error:
-        print(f'{PROG}: error: {error}', file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_nodes([player], args, label=PROG)
 
 
 if __name__ == '__main__':

@@ -27,40 +27,36 @@ for): arm_sim's ``wait_for_subscribers`` counts /joint_states subscribers, so a 
 run starts only when the recorder is subscribed to every topic, and no topic misses the
 start of the run.
 
-The node runs on rclpy's EventsExecutor (absmc_ros.ros_node.make_executor), spun in
-0.1 s slices; every message is written in its callback (a few microseconds: no queue or
-thread), or, with ``batch_topic``, kept and written when that topic's message arrives (at
-most MAX_BATCH kept), which scripts/run_experiment.sh uses when the recorder shares the
-loop's thread in a graph_container, so that it writes after each step's command rather
-than before it. Measured on a loaded 2-CPU machine: 8 topics at 1, 2 and 4 kHz (8k to 32k
-messages/s) from KEEP_LAST 100 publishers, recorded without a loss.
+The node runs through absmc_ros.ros_node.run_nodes (alone, or composed in a
+graph_container), on rclpy's EventsExecutor; every message is written in its callback (a
+few microseconds: no queue or thread), or, with ``batch_topic``, kept and written when that
+topic's message arrives (at most MAX_BATCH kept), which scripts/run_experiment.sh uses when
+the recorder shares the loop's thread in a graph_container, so that it writes after each
+step's command rather than before it. Measured on a loaded 2-CPU machine: 8 topics at 1, 2
+and 4 kHz (8k to 32k messages/s) from KEEP_LAST 100 publishers, recorded without a loss.
 
 SIGINT or SIGTERM stops discovery, then the messages already queued are still written
 until the topics have been quiet for 0.1 s (at most ``drain_timeout``); a second signal
-stops at once. Either way the bag is closed (summary and metadata.yaml written), one line
-per topic with its message count is printed, and the exit code is 0 (1 when a write
-failed, 2 for a configuration error).
+stops at once. A failed write ends the run. Either way the bag is closed (summary and
+metadata.yaml written), one line per topic with its message count is printed, and the exit
+code is 0 (1 when a write failed, 2 for a configuration error). These are the node's
+``finished``, ``draining`` and ``finish`` of the run_nodes lifecycle (absmc_ros.ros_node).
 """
 
 import importlib
 import sys
 import time
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from absmc_bringup.bag_writer import BagRecording, BagWriteError, qos_from_fields
 from absmc_bringup.bag_writer import TIMESTAMP_MODES
 from absmc_common import graph
-from absmc_common.errors import AbsmcError
 from absmc_common.parameters import Param, ParameterError
-from absmc_ros.ros_node import enable_stack_dumps, make_executor, stop_with_parent
-from absmc_ros.ros_node import StopRequest
+from absmc_ros.ros_node import run_nodes
 from absmc_ros.ros_parameters import declare_parameters
 
 DEFAULT_TOPICS = [
@@ -120,7 +116,6 @@ PARAMETERS = [
 
 QUIET_PERIOD = 0.1  # s without a message that ends the drain after a stop request
 MAX_BATCH = 1000    # messages kept at most with batch_topic (its publisher may be gone)
-SPIN_SLICE = 0.1    # s per executor call: how soon a signal is noticed
 # An MCAP chunk goes to the file at least this often (s): a recorder killed by SIGKILL
 # leaves a bag that reads up to a quarter second before the kill (the fault suite: one
 # killed at 0.35 s into a run had written nothing, its whole first 1 MiB chunk in memory).
@@ -170,6 +165,8 @@ class RecorderNode(Node):
         The bag being written.
     failed : str or None
         Why writing stopped, after a failed write.
+    finished : rclpy.task.Future
+        Done with 1 when a write failed (the run then ends: run_nodes lifecycle).
     """
 
     def __init__(self, **kwargs):
@@ -185,6 +182,7 @@ class RecorderNode(Node):
                              if values['batch_topic'] else None)
         self._batch = []
         self.failed = None
+        self.finished = Future()
         self.last_receive = None
         self._values = values
         self._recorded = {}
@@ -307,8 +305,7 @@ class RecorderNode(Node):
             try:
                 write(handle, data, now_ns)
             except Exception as error:  # disk full, closed bag: stop, keep what is written
-                self.failed = f'writing {handle.topic} failed: {error}'
-                self.get_logger().error(self.failed)
+                self._fail(f'writing {handle.topic} failed: {error}')
             self.last_receive = monotonic()
         return on_message
 
@@ -319,11 +316,34 @@ class RecorderNode(Node):
             for handle, data, log_ns in self._batch:
                 write_at(handle, data, log_ns)
         except Exception as error:  # disk full, closed bag: stop, keep what is written
-            self.failed = f'writing {handle.topic} failed: {error}'
-            self.get_logger().error(self.failed)
+            self._fail(f'writing {handle.topic} failed: {error}')
         self._batch.clear()
 
-    # --- the end ---------------------------------------------------------------------
+    def _fail(self, why):
+        self.failed = why
+        self.get_logger().error(why)
+        if not self.finished.done():
+            self.finished.set_result(1)
+
+    # --- the end (the run_nodes lifecycle: draining, then finish) ---------------------
+    def draining(self, stop):
+        """Whether messages may still be queued, ``stop.time`` (monotonic, s) the request.
+
+        Discovery stops; the drain ends after a failed write, once the topics have been
+        quiet for QUIET_PERIOD, or ``drain_timeout`` after the request.
+        """
+        self.stop_discovery()
+        if self.failed is not None:
+            return False
+        now = time.monotonic()
+        quiet_since = max(self.last_receive or stop.time, stop.time)
+        return now < stop.time + self.drain_timeout and now - quiet_since < QUIET_PERIOD
+
+    def finish(self, code):
+        """Close the bag; the exit code: 1 when writing failed, else ``code``."""
+        self.close()
+        return 1 if self.failed is not None and code == 0 else code
+
     def info(self):
         """The recorder's account stored in the bag's custom data (JSON-serializable)."""
         counts = self.recording.counts()
@@ -386,55 +406,9 @@ def _message_class(msgtype):
         raise BagWriteError(f'message type {msgtype} is not importable in Python') from None
 
 
-def spin_until_stopped(node, executor, stop):
-    """Spin until a signal, a write failure or an external shutdown; then drain.
-
-    Parameters
-    ----------
-    node : RecorderNode
-    executor : rclpy executor holding node
-    stop : absmc_ros.ros_node.StopRequest
-    """
-    never = Future()
-    while rclpy.ok() and not stop.requested and node.failed is None:
-        executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE)
-    node.stop_discovery()
-    if not stop.requested or node.failed is not None:
-        return
-    deadline = stop.time + node.drain_timeout
-    while rclpy.ok() and not stop.immediate and node.failed is None:
-        now = time.monotonic()
-        quiet_since = max(node.last_receive or stop.time, stop.time)
-        if now >= deadline or now - quiet_since >= QUIET_PERIOD:
-            break
-        executor.spin_until_future_complete(never, timeout_sec=0.02)
-
-
 def main(args=None):
-    """Run the recorder until SIGINT/SIGTERM; return the exit code."""
-    enable_stack_dumps()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = StopRequest().install()
-    stop_with_parent()
-    node = None
-    code = 0
-    try:
-        node = RecorderNode()
-        executor = make_executor()
-        executor.add_node(node)
-        spin_until_stopped(node, executor, stop)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except AbsmcError as error:
-        print(f'recorder: error: {error}', file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-            if node.failed is not None and code == 0:
-                code = 1
-        rclpy.try_shutdown()
-    return code
+    """Run the recorder until SIGINT/SIGTERM or a failed write; return the exit code."""
+    return run_nodes([RecorderNode], args, label='recorder')
 
 
 if __name__ == '__main__':

@@ -1,4 +1,25 @@
-"""How every node's main() runs: parameters, executor, and the Jazzy shutdown idiom."""
+"""How every node's main() runs: parameters, executor, and the Jazzy shutdown idiom.
+
+Every executable of the graph (the loop's nodes, the recorder, the player, the Foxglove
+bridge, graph_container) runs its nodes through :func:`run_nodes`, which owns the start and
+the stop: rclpy.init without rclpy's signal handlers, SIGINT and SIGTERM as a
+:class:`StopRequest`, :func:`stop_with_parent`, one EventsExecutor spun in short slices,
+the drain, the acknowledgement wait, the one-line configuration error (exit code 2), and
+the teardown. A node takes part in it through these optional members, which
+:class:`Lifecycle` alone looks up (a node without one gets the default):
+
+``finished`` : rclpy.task.Future
+    Read on the last node only: its completion ends the run, its result (None: 0) is the
+    exit code. Default: the run lasts until a stop request or an external shutdown.
+``draining(stop) -> bool``
+    After a stop request (not an external shutdown), the executor spins on in short slices
+    while a node says it is still draining (messages queued for it); a second signal ends
+    the drain at once. ``stop`` is the :class:`StopRequest`. Default: no drain.
+``finish(code) -> int``
+    Called once, in creation order, after the run ends whichever way (before any node is
+    destroyed), with the exit code so far; returns the exit code: where a node prints its
+    account, closes its files and turns a failure into a code. Default: the code unchanged.
+"""
 
 import faulthandler
 import gc
@@ -19,6 +40,7 @@ from absmc_ros.sim_time import share_sim_time
 
 DRAIN_TIME = 0.2  # s spun after the last node finishes, for messages still queued
 SPIN_SLICE = 0.2  # s per executor call: how soon a stop request is noticed
+DRAIN_SLICE = 0.02  # s per executor call while a node drains after a stop request
 ACK_TIMEOUT = 2.0  # s a finished node waits for its reliable messages to be acknowledged
 
 
@@ -28,7 +50,12 @@ def enable_stack_dumps():
     scripts/run_experiment.sh sends it to a node that has not stopped in time after SIGINT,
     just before killing it, so that the node's log says where it hung.
     """
-    faulthandler.register(signal.SIGUSR1, all_threads=True)
+    try:
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
+    except (OSError, ValueError, AttributeError):
+        # sys.stderr is no file (a test captures a main() run in its process): the
+        # process's own stderr then.
+        faulthandler.register(signal.SIGUSR1, file=sys.__stderr__, all_threads=True)
 
 
 # The parent as first seen (at import, early in the node's start-up): a later change means it
@@ -98,6 +125,42 @@ class StopRequest:
         return self.signal is not None
 
 
+class Lifecycle:
+    """The lifecycle members one node offers (module docstring): the one place that asks.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+
+    Attributes
+    ----------
+    finished : rclpy.task.Future or None
+        The node's ``finished``, or None.
+    """
+
+    __slots__ = ('node', 'finished', '_draining', '_finish')
+
+    def __init__(self, node):
+        self.node = node
+        self.finished = getattr(node, 'finished', None)
+        self._draining = getattr(node, 'draining', None)
+        self._finish = getattr(node, 'finish', None)
+
+    @property
+    def drains(self):
+        """Whether the node offers ``draining``."""
+        return self._draining is not None
+
+    def draining(self, stop):
+        """The node's ``draining(stop)``; False without one."""
+        return self._draining is not None and bool(self._draining(stop))
+
+    def finish(self, code):
+        """The node's ``finish(code)``; ``code`` without one (or when it returns None)."""
+        result = None if self._finish is None else self._finish(code)
+        return code if result is None else int(result)
+
+
 def make_executor():
     """The executor for one node process: rclpy's EventsExecutor, much lighter per message."""
     from rclpy.experimental import EventsExecutor
@@ -109,9 +172,11 @@ def run_nodes(factories, args=None, label=None):
 
     The nodes on sim time share one raw /clock subscription
     (:func:`absmc_ros.sim_time.share_sim_time`). The run ends on SIGINT, SIGTERM (between
-    two callbacks, see :class:`StopRequest`) or external shutdown (exit code 0), or when the
-    last node has a ``finished`` future and it completes (its result is the exit code). A
-    configuration error (AbsmcError) at start-up is printed on one line: exit code 2.
+    two callbacks, see :class:`StopRequest`; then the nodes that offer ``draining`` drain)
+    or external shutdown (exit code 0), or when the last node has a ``finished`` future and
+    it completes (its result is the exit code). A configuration error (AbsmcError) at
+    start-up is printed on one line: exit code 2. Each node's ``finish(code)`` then has the
+    last word on the code (module docstring).
 
     Parameters
     ----------
@@ -141,7 +206,7 @@ def run_nodes(factories, args=None, label=None):
         executor = make_executor()
         for node in nodes:
             executor.add_node(node)
-        finished = getattr(nodes[-1], 'finished', None) or Future()
+        finished = Lifecycle(nodes[-1]).finished or Future()
         # A signal only sets a flag. The spin returns when `wake` completes, on a timeout,
         # or not at all while callbacks are always due (a loop slower than its timer): a
         # steady-clock timer among them completes `wake` once a stop is requested.
@@ -158,6 +223,12 @@ def run_nodes(factories, args=None, label=None):
         gc.freeze()
         while rclpy.ok() and not stop.requested and not finished.done():
             executor.spin_until_future_complete(wake, timeout_sec=SPIN_SLICE)
+        drainers = [hooks for hooks in map(Lifecycle, nodes) if hooks.drains]
+        if stop.requested and drainers:
+            never = Future()
+            while rclpy.ok() and not stop.immediate and \
+                    any([hooks.draining(stop) for hooks in drainers]):
+                executor.spin_until_future_complete(never, timeout_sec=DRAIN_SLICE)
         # From here a second Ctrl-C interrupts the teardown, as it does in any program.
         stop.restore()
         if finished.done():
@@ -175,9 +246,13 @@ def run_nodes(factories, args=None, label=None):
         print(f'{label}: error: {error}', file=sys.stderr)
         code = 2
     finally:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        try:
+            for node in nodes:
+                code = Lifecycle(node).finish(code)
+        finally:
+            for node in nodes:
+                node.destroy_node()
+            rclpy.try_shutdown()
     return code
 
 
