@@ -1,17 +1,24 @@
-"""The cost of the live view: lockstep real-time factor without and with ``--live``.
+"""The cost of the live view: the graph without and with ``--live`` and a subscribed client.
 
-Alternates pairs of runs of one scenario (shortened), ``--no-record``: one without the
-Foxglove bridge, one with ``--live`` and a WebSocket client subscribed to every channel the
-bridge advertises (the order swaps every pair, so a drift of the machine's load hits both
-kinds alike). The real-time factor of a run is arm_sim's ``s simulated in s wall``; its CPU
-time is that of every process it started. Prints a Markdown table: each pair's factors,
-their ratio (with / without) and CPU times, the median ratio
-with its range, the spread between runs of the same kind (the machine's noise), and the
-offline runner's real-time factor on the same scenario (the ceiling), dated, with the load
-average.
+Alternates pairs of runs of one scenario (shortened) in one configuration (``--mode``,
+``--layout``, recording on unless ``--no-record``): one without the Foxglove bridge, one
+with ``--live`` and a WebSocket client subscribed to every channel the bridge advertises
+(the order swaps every pair, so a drift of the machine's load hits both kinds alike). The
+figure of a run is, in lockstep, its real-time factor (arm_sim's ``s simulated in s
+wall``), in realtime the share of samples whose command was in time (arm_sim's loop
+statistics, ``command_in_time_ratio``) and, when recorded, the share of fresh commands in
+the bag (metrics.json ``command_freshness``); its CPU time is that of every process it
+started. Prints a Markdown table: each pair's figures, their ratio (with / without) and CPU
+times, the median ratio with its range, the spread between runs of the same kind (the
+machine's noise), and the offline runner's real-time factor on the same scenario (the
+ceiling), dated, with the load average.
 
     python scripts/bench_live_view.py [--scenario paper_sim] [--duration 5] [--pairs 4]
-                                      [--out DIR]
+        [--mode lockstep|realtime] [--layout processes|container] [--no-record] [--out DIR]
+
+Where the graph has a recorder (or a container) on this host, ``--live`` composes the bridge
+into that process (scripts/run_experiment.sh); with ``--no-record`` in the processes layout
+it is a process of its own.
 """
 
 import argparse
@@ -21,6 +28,7 @@ import os
 from pathlib import Path
 import re
 import resource
+import shutil
 import socket
 import statistics
 import subprocess
@@ -33,6 +41,8 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 RUN = ROOT / 'scripts' / 'run_experiment.sh'
 COMPLETE = re.compile(r'run complete: (\d+) samples, ([\d.]+) s simulated in ([\d.]+) s wall')
+LABELS = {'rtf': 'real-time factor', 'in_time': 'commands in time', 'fresh': 'fresh commands'}
+IN_TIME = re.compile(r'loop statistics: .*command_in_time_ratio ([\d.e+-]+)')
 # foxglove-sdk servers accept foxglove.sdk.v1 (tests/test_foxglove_bridge.py)
 SUBPROTOCOLS = ['foxglove.websocket.v1', 'foxglove.sdk.v1']
 
@@ -84,14 +94,19 @@ def _children_cpu_s():
     return usage.ru_utime + usage.ru_stime
 
 
-def run(scenario, out, live):
-    """One run; return (real-time factor, client counts or None, CPU s of the run).
+def run(scenario, out, live, options):
+    """One run; return (figures, client counts or None, CPU s of the run).
 
-    The CPU time is that of every process the run started (the nodes, the bridge, the
-    script's tools), less noisy than the real-time factor on a shared machine.
+    ``figures``: 'rtf' (real-time factor), 'in_time' (realtime: share of commands in time at
+    the plant), 'fresh' (recorded: share of fresh commands in the bag, else None). The CPU
+    time is that of every process the run started (the nodes, the bridge, the script's
+    tools), less noisy than the real-time factor on a shared machine.
     """
     environment = dict(os.environ)
-    command = ['bash', str(RUN), str(scenario), '--no-record', '--out', str(out)]
+    command = ['bash', str(RUN), str(scenario), '--mode', options.mode, '--layout',
+               options.layout, '--out', str(out)]
+    if not options.record:
+        command.append('--no-record')
     counts, stop, thread = None, threading.Event(), None
     if live:
         port = free_port()
@@ -108,11 +123,19 @@ def run(scenario, out, live):
     if thread is not None:
         thread.join(timeout=10)
     log = (out / 'logs' / 'arm_sim.log')
-    found = COMPLETE.search(log.read_text()) if log.exists() else None
-    if result.returncode != 0 or found is None:
+    text = log.read_text() if log.exists() else ''
+    found, in_time = COMPLETE.search(text), IN_TIME.search(text)
+    if result.returncode != 0 or found is None or (options.mode == 'realtime'
+                                                   and in_time is None):
         raise SystemExit(f'bench_live_view: the run in {out} failed (exit '
                          f'{result.returncode}); see {out / "logs"}')
-    return float(found.group(2)) / float(found.group(3)), counts, cpu
+    fresh = None
+    if options.record:
+        freshness = json.loads((out / 'metrics.json').read_text())['command_freshness']
+        fresh = freshness['fresh'] / freshness['samples']
+    figures = {'rtf': float(found.group(2)) / float(found.group(3)),
+               'in_time': float(in_time.group(1)) if in_time else None, 'fresh': fresh}
+    return figures, counts, cpu
 
 
 def offline_factor(scenario):
@@ -124,11 +147,19 @@ def offline_factor(scenario):
     return trace.time.size * loaded.sample_period / (time.perf_counter() - start)
 
 
+def _median_range(values):
+    return (f'{statistics.median(values):.3f} (range {min(values):.3f} to '
+            f'{max(values):.3f})')
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog='bench_live_view', description=__doc__.split('\n')[0])
     parser.add_argument('--scenario', default='paper_sim')
     parser.add_argument('--duration', type=float, default=5.0, help='simulated s per run')
     parser.add_argument('--pairs', type=int, default=4)
+    parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
+    parser.add_argument('--layout', choices=('processes', 'container'), default='processes')
+    parser.add_argument('--no-record', dest='record', action='store_false')
     parser.add_argument('--out', default=str(ROOT / 'results' / 'bench_live_view'))
     args = parser.parse_args(argv)
     from absmc_experiment.scenario import find_scenario
@@ -146,35 +177,57 @@ def main(argv=None):
         for live in ((False, True) if index % 2 == 0 else (True, False)):
             kind = 'live' if live else 'plain'
             print(f'bench_live_view: pair {index + 1}/{args.pairs}, {kind}', file=sys.stderr)
-            factors[kind] = run(scenario, out / f'{index}_{kind}', live)
+            run_out = out / f'{index}_{kind}'
+            if run_out.exists():
+                shutil.rmtree(run_out)
+            factors[kind] = run(scenario, run_out, live, args)
             loads.append(os.getloadavg()[0])
         pairs.append(factors)
     ceiling = offline_factor(scenario)
-    plain = [p['plain'][0] for p in pairs]
-    live = [p['live'][0] for p in pairs]
-    ratios = [w / wo for w, wo in zip(live, plain)]
-    print(f'Live view cost, {args.scenario} shortened to {args.duration:g} s, lockstep, '
-          f'--no-record, {started} (load average {min(loads):.1f} to {max(loads):.1f} on '
-          f'{os.cpu_count()} CPUs)\n')
-    print('| pair | RTF without | RTF with --live + client | ratio | CPU s without | CPU s with '
-          '| client messages (channels) |')
-    print('|---|---|---|---|---|---|---|')
-    for index, (pair, ratio) in enumerate(zip(pairs, ratios)):
-        counts = pair['live'][1]
-        print(f'| {index + 1} | {pair["plain"][0]:.3f} | {pair["live"][0]:.3f} | '
-              f'{ratio:.3f} | {pair["plain"][2]:.1f} | {pair["live"][2]:.1f} | '
-              f'{counts["messages"]} ({counts["channels"]}) |')
+    figure = 'rtf' if args.mode == 'lockstep' else 'in_time'
+    name = {'rtf': 'RTF', 'in_time': 'in time'}[figure]
+    columns = [figure] + (['fresh'] if args.record else [])
+    print(f'Live view cost, {args.scenario} shortened to {args.duration:g} s, {args.mode}, '
+          f'layout {args.layout}, {"recorded" if args.record else "--no-record"}, {started} '
+          f'(load average {min(loads):.1f} to {max(loads):.1f} on {os.cpu_count()} CPUs)\n')
+    header = ['pair', f'{name} without', f'{name} with --live + client', 'ratio']
+    if args.record:
+        header += ['fresh without', 'fresh with']
+    header += ['RTF without', 'RTF with'] if figure != 'rtf' else []
+    header += ['CPU s without', 'CPU s with', 'client messages (channels)']
+    print('| ' + ' | '.join(header) + ' |')
+    print('|' + '---|' * len(header))
+    for index, pair in enumerate(pairs):
+        plain, live = pair['plain'], pair['live']
+        cells = [str(index + 1), f'{plain[0][figure]:.3f}', f'{live[0][figure]:.3f}',
+                 f'{live[0][figure] / plain[0][figure]:.3f}']
+        if args.record:
+            cells += [f'{plain[0]["fresh"]:.3f}', f'{live[0]["fresh"]:.3f}']
+        if figure != 'rtf':
+            cells += [f'{plain[0]["rtf"]:.3f}', f'{live[0]["rtf"]:.3f}']
+        cells += [f'{plain[2]:.1f}', f'{live[2]:.1f}',
+                  f'{live[1]["messages"]} ({live[1]["channels"]})']
+        print('| ' + ' | '.join(cells) + ' |')
+    summary = []
+    for column in dict.fromkeys(columns + ['rtf']):
+        ratios = [p['live'][0][column] / p['plain'][0][column] for p in pairs]
+        plain = [p['plain'][0][column] for p in pairs]
+        live = [p['live'][0][column] for p in pairs]
+        spread = max(max(plain) / min(plain), max(live) / min(live)) - 1.0
+        summary.append(f'{LABELS[column]} with / without: median {_median_range(ratios)}, '
+                       f'runs of the same kind differ by up to {100 * spread:.0f} %')
+        if column == figure:
+            resolved = max(ratios) - min(ratios) < 0.10
     cpu_ratios = [p['live'][2] / p['plain'][2] for p in pairs]
-    spread = max(max(plain) / min(plain), max(live) / min(live)) - 1.0
-    print(f'\nMedian ratio {statistics.median(ratios):.3f} (range {min(ratios):.3f} to '
-          f'{max(ratios):.3f}); runs of the same kind differ by up to {100 * spread:.0f} %; '
-          f'offline runner (ceiling) real-time factor {ceiling:.2f} on the same scenario. '
-          f'CPU time of the run with / without: median {statistics.median(cpu_ratios):.3f} '
-          f'(range {min(cpu_ratios):.3f} to {max(cpu_ratios):.3f}).')
-    resolved = max(ratios) - min(ratios) < 0.10
-    print('The pairs resolve a 10 % loss.' if resolved else
-          'The spread of the ratios is 10 % or more: the noise of this machine exceeds the '
-          'resolution the 10 % target needs.')
+    print('\n' + '; '.join(summary) + f'. CPU time with / without: median '
+          f'{_median_range(cpu_ratios)}. Offline runner (ceiling) real-time factor '
+          f'{ceiling:.2f} on the same scenario.')
+    if len(pairs) < 2:
+        print('One pair: no spread to judge the noise by.')
+    else:
+        print('The pairs resolve a 10 % loss.' if resolved else
+              'The spread of the ratios is 10 % or more: the noise of this machine exceeds '
+              'the resolution the 10 % target needs.')
     return 0
 
 

@@ -231,27 +231,46 @@ echo "run_experiment: $(value scenario) with $(value controller), $(value mode),
   "realism $(value realism) (seed $(value seed))"
 echo "run_experiment: results in $out"
 
+# --live: the Foxglove bridge (docs/live_view.md) on this host, without the scenario's
+# parameters; port RUN_EXPERIMENT_LIVE_PORT (default 8765). It joins the process of the
+# recorder (or of the container) where there is one on this host, as foxglove_bridge is
+# composed in ROS 2: its readers then cost the publishers no extra delivery.
+live_port=${RUN_EXPERIMENT_LIVE_PORT:-8765}
+live_with=''
 if [ "$live" = 1 ]; then
-  # --live: the Foxglove bridge (docs/live_view.md) on this host, without the scenario's
-  # parameters; port RUN_EXPERIMENT_LIVE_PORT (default 8765).
-  (trap - INT QUIT; exec "${supervise[@]}" ros2 run absmc_bringup foxglove_bridge --ros-args \
-    -p "port:=${RUN_EXPERIMENT_LIVE_PORT:-8765}") > "$out/logs/foxglove_bridge.log" 2>&1 &
-  pids[foxglove_bridge]=$!
+  if [ "$layout" = container ]; then
+    live_with=arm_sim
+  elif [ "$record" = 1 ] && [ -z "$hosts" ]; then
+    live_with=recorder
+  else
+    (trap - INT QUIT; exec "${supervise[@]}" ros2 run absmc_bringup foxglove_bridge \
+      --ros-args -p "port:=$live_port") > "$out/logs/foxglove_bridge.log" 2>&1 &
+    pids[foxglove_bridge]=$!
+  fi
 fi
+# The parameters of the nodes composed with the graph's: a file keyed by node name, since
+# a -p on the command line would reach every node of the process.
+composed_params() {  # recorder: 0|1
+  if [ "$1" = 1 ]; then
+    printf 'recorder:\n  ros__parameters:\n    output: "%s"\n' "$out/bag"
+    # The recorder shares the loop's thread in the container: it writes after the step's
+    # last message (the controller's diagnostics, published after the command).
+    [ "$layout" = container ] && printf '    batch_topic: %s\n' \
+      /motor_voltage_controller/diagnostics
+  fi
+  [ -z "$live_with" ] || printf 'foxglove_bridge:\n  ros__parameters:\n    port: %s\n' \
+    "$live_port"
+  return 0
+}
 if [ "$layout" = container ]; then
   # arm_sim is the container's last node: the container exits when the run is complete,
   # and closes the bag of the recorder in it.
   nodes=ndo_observer,trajectory_gen,absmc_controller,arm_sim
+  [ "$record" = 1 ] && nodes="recorder,$nodes"
+  [ -z "$live_with" ] || nodes="foxglove_bridge,$nodes"
   container_args=()
-  if [ "$record" = 1 ]; then
-    nodes="recorder,$nodes"
-    # A file keyed by node name: a -p on the command line would reach every node in it.
-    # The recorder shares the loop's thread: it writes after the step's last message (the
-    # controller's diagnostics, published after the command).
-    printf 'recorder:\n  ros__parameters:\n    output: "%s"\n    batch_topic: %s\n' \
-      "$out/bag" /motor_voltage_controller/diagnostics > "$out/recorder.yaml"
-    container_args=(--params-file "$out/recorder.yaml")
-  fi
+  composed_params "$record" > "$out/composed.yaml"
+  [ -s "$out/composed.yaml" ] && container_args=(--params-file "$out/composed.yaml")
   (trap - INT QUIT; exec "${supervise[@]}" ros2 run absmc_bringup graph_container --nodes \
     "$nodes" --ros-args --params-file "$params" "${container_args[@]}") \
     > "$out/logs/arm_sim.log" 2>&1 &
@@ -259,7 +278,13 @@ if [ "$layout" = container ]; then
   record_in_container=$record
   record=0
 else
-  if [ "$record" = 1 ]; then
+  if [ "$live_with" = recorder ]; then
+    composed_params 1 > "$out/composed.yaml"
+    (trap - INT QUIT; exec "${supervise[@]}" ros2 run absmc_bringup graph_container --nodes \
+      recorder,foxglove_bridge --ros-args --params-file "$params" --params-file \
+      "$out/composed.yaml") > "$out/logs/recorder.log" 2>&1 &
+    pids[recorder]=$!
+  elif [ "$record" = 1 ]; then
     start recorder absmc_bringup recorder -p "output:=$out/bag"
   fi
   start ndo_observer ndo_observer ndo_node

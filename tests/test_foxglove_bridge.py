@@ -90,7 +90,9 @@ async def _watch(port, deadline, count=20):
         return connection.subprotocol, info, channels, received, parameters
 
 
-def test_a_foxglove_client_sees_the_lockstep_run_which_is_unchanged(tmp_path):
+# The bridge joins the recorder's process (processes) or the container (container).
+@pytest.mark.parametrize('layout, log', [('processes', 'recorder'), ('container', 'arm_sim')])
+def test_a_foxglove_client_sees_the_lockstep_run_which_is_unchanged(tmp_path, layout, log):
     document = yaml.safe_load((ROOT / 'ros2_ws' / 'src' / 'absmc_bringup' / 'scenarios'
                                / 'paper_sim.yaml').read_text())
     document['arm_sim']['ros__parameters']['duration'] = 8.0
@@ -100,8 +102,8 @@ def test_a_foxglove_client_sees_the_lockstep_run_which_is_unchanged(tmp_path):
     port = _free_port()
     out = tmp_path / 'live'
     environment = {**subprocess_environment(), 'RUN_EXPERIMENT_LIVE_PORT': str(port)}
-    process = subprocess.Popen(['bash', str(RUN), str(scenario), '--live', '--out', str(out)],
-                               env=environment, stdout=subprocess.PIPE,
+    process = subprocess.Popen(['bash', str(RUN), str(scenario), '--live', '--layout', layout,
+                                '--out', str(out)], env=environment, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)
     try:
         subprotocol, info, channels, received, parameters = asyncio.run(
@@ -145,7 +147,8 @@ def test_a_foxglove_client_sees_the_lockstep_run_which_is_unchanged(tmp_path):
     np.testing.assert_allclose(trace.command, reference.command, rtol=0, atol=1e-9)
     freshness = json.loads((out / 'metrics.json').read_text())['command_freshness']
     assert freshness['fresh'] == freshness['samples'] == 7999, freshness
-    assert 'advertising /joint_states' in (out / 'logs' / 'foxglove_bridge.log').read_text()
+    assert 'advertising /joint_states' in (out / 'logs' / f'{log}.log').read_text()
+    assert not (out / 'logs' / 'foxglove_bridge.log').exists()
 
 
 def test_topic_rates_and_throttle():

@@ -14,6 +14,11 @@ rosbag2's recorder component does, and then records without any inter-process tr
 
 The process ends when arm_sim (if it is in the container) finishes its run, or on SIGINT;
 a recorder in it closes its bag either way.
+
+The Foxglove bridge (``foxglove_bridge``, docs/live_view.md) can join too, as foxglove_bridge
+is composed in ROS 2: its readers then share the process's DDS participant, so a publisher
+sends each message once to this process whatever the number of its readers here, and no
+extra process is woken per message (scripts/bench_live_view.py measures the difference).
 """
 
 import argparse
@@ -27,21 +32,24 @@ from absmc_ros.ros_node import run_nodes
 
 def _node_classes():
     # Imported on demand: each import pulls in that node's package.
+    from absmc_bringup.foxglove_bridge import FoxgloveBridgeNode
     from absmc_bringup.recorder_node import RecorderNode
     from absmc_controller.controller_node import ControllerNode
     from arm_sim.arm_sim_node import ArmSimNode
     from ndo_observer.ndo_node import NdoNode
     from trajectory_gen.trajectory_node import TrajectoryNode
-    return {graph.NODE_RECORDER: RecorderNode, graph.NODE_OBSERVER: NdoNode,
+    return {graph.NODE_RECORDER: RecorderNode, BRIDGE: FoxgloveBridgeNode,
+            graph.NODE_OBSERVER: NdoNode,
             graph.NODE_TRAJECTORY: TrajectoryNode, graph.NODE_CONTROLLER: ControllerNode,
             graph.NODE_ARM_SIM: ArmSimNode}
 
 
-# In creation order: the recorder first, the plant last (it starts the run once the others
-# are there).
-NODE_NAMES = (graph.NODE_RECORDER, graph.NODE_OBSERVER, graph.NODE_TRAJECTORY,
+BRIDGE = 'foxglove_bridge'  # absmc_bringup.foxglove_bridge.NODE_NAME, without importing the SDK
+# In creation order: the recorder and the bridge first, the plant last (it starts the run
+# once the others are there).
+NODE_NAMES = (graph.NODE_RECORDER, BRIDGE, graph.NODE_OBSERVER, graph.NODE_TRAJECTORY,
               graph.NODE_CONTROLLER, graph.NODE_ARM_SIM)
-LOOP_NODE_NAMES = NODE_NAMES[1:]
+LOOP_NODE_NAMES = NODE_NAMES[2:]
 
 
 def main(argv=None):
@@ -49,7 +57,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog='graph_container', description=__doc__.splitlines()[0])
     parser.add_argument('--nodes', default=','.join(LOOP_NODE_NAMES),
                         help='comma-separated node names, from: ' + ', '.join(NODE_NAMES)
-                        + ' (default: all but the recorder)')
+                        + ' (default: all but the recorder and the bridge)')
     args = parser.parse_args(remove_ros_args(argv)[1:])
     names = [name.strip() for name in args.nodes.split(',') if name.strip()]
     unknown = [name for name in names if name not in NODE_NAMES]
