@@ -16,6 +16,9 @@ from absmc_controller.controllers import CONTROLLER_TYPES
 from absmc_experiment.metrics import compute_metrics
 from absmc_experiment.scenario import Scenario
 
+# Whole experiments offline: the full tier only (the quick tier stays under 3 minutes).
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope='module')
 def scenario():

@@ -9,6 +9,9 @@ from absmc_analysis import compare, report
 from absmc_bringup import offline
 from absmc_experiment.scenario import find_scenario, Scenario
 
+# Whole experiments offline: the full tier only (the quick tier stays under 3 minutes).
+pytestmark = pytest.mark.slow
+
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 REALISM_FIGURES = ('measured_vs_true.png', 'measurement_error.png', 'effort_spectrum.png',
                    'stick_slip.png')

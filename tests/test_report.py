@@ -270,6 +270,7 @@ def synthetic_trace(n=14, samples=3000, cartesian=False):
                  controller='absmc', **extra)
 
 
+@pytest.mark.slow  # quick tier: under 3 minutes (pytest.ini)
 def test_fourteen_joints_in_a_grid(capsys, tmp_path):
     trace = synthetic_trace()
     trace.save(tmp_path / 'trace.npz')
@@ -286,6 +287,7 @@ def test_fourteen_joints_in_a_grid(capsys, tmp_path):
 
 @pytest.mark.skipif('ee_position' not in Trace.__dataclass_fields__,
                     reason='Trace has no end-effector fields')
+@pytest.mark.slow  # quick tier: under 3 minutes (pytest.ini)
 def test_cartesian_run_has_end_effector_figures_and_metrics(capsys, tmp_path):
     trace = synthetic_trace(cartesian=True)
     trace.save(tmp_path / 'trace.npz')

@@ -17,6 +17,7 @@ from pathlib import Path
 import tempfile
 
 from hypothesis import event, given, HealthCheck, settings, strategies as st
+import pytest
 import yaml
 
 from absmc_common import graph
@@ -190,12 +191,14 @@ def _mutate(base, changes):
     return document
 
 
+@pytest.mark.slow  # quick tier: under 3 minutes (pytest.ini)
 @settings(FUZZ, max_examples=200)
 @given(mutated('paper_sim'))
 def test_fuzzed_analytic_scenarios_are_valid_or_one_line_errors(document):
     check(document, event)
 
 
+@pytest.mark.slow  # quick tier: under 3 minutes (pytest.ini)
 @settings(FUZZ, max_examples=40)
 @given(mutated('joint_sine'))
 def test_fuzzed_dual_arm_scenarios_are_valid_or_one_line_errors(document):

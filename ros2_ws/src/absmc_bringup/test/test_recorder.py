@@ -290,6 +290,7 @@ def record(context, tmp_path, samples, signum, **publisher_options):
     return output, out, hashes
 
 
+@pytest.mark.slow  # quick tier: under 3 minutes (pytest.ini)
 @pytest.mark.filterwarnings('ignore:module .sre_:DeprecationWarning')  # lark, in mcap_ros2
 def test_records_every_message_and_closes_on_sigint(context, tmp_path):
     samples = 3000
@@ -351,6 +352,7 @@ def test_records_every_message_and_closes_on_sigint(context, tmp_path):
     assert time.monotonic() - started < 60
 
 
+@pytest.mark.slow  # quick tier: under 3 minutes (pytest.ini)
 def test_sigterm_also_leaves_a_valid_bag(context, tmp_path):
     path, out, _ = record(context, tmp_path, 500, signal.SIGTERM)
     info = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
@@ -360,7 +362,32 @@ def test_sigterm_also_leaves_a_valid_bag(context, tmp_path):
         t: 500 for t in TOPICS}
 
 
-def test_bad_parameters_are_refused_at_start_up(tmp_path):
+def test_a_failed_write_ends_the_run_with_exit_code_1(context, tmp_path):
+    # The bag's file may grow 64 KiB more once the recorder is subscribed (RLIMIT_FSIZE set
+    # from here: Python ignores SIGXFSZ, so the write fails with EFBIG, as on a full disk).
+    import resource
+    output = tmp_path / 'bag'
+    process = start_recorder(output)
+    publisher = SamplePublisher(context)
+    try:
+        publisher.wait_for_subscribers()
+        (mcap,) = output.glob('*.mcap')
+        limit = mcap.stat().st_size + 65536
+        resource.prlimit(process.pid, resource.RLIMIT_FSIZE, (limit, limit))
+        deadline = time.monotonic() + 60
+        while process.poll() is None:  # no signal: the failed write must end the run
+            assert time.monotonic() < deadline, 'the recorder went on after a failed write'
+            publisher.publish(100, rate=2000)
+        out, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+        publisher.destroy()
+    assert process.returncode == 1, err
+    assert 'writing /' in err and 'failed' in err and 'Traceback' not in err, err
+    # The summary does not fit either: said on one line, no count lines.
+    assert 'recorder: error: closing' in err and 'messages)' not in out, (out, err)
+    assert mcap.stat().st_size <= limit
     process = start_recorder(tmp_path / 'bag', TOPICS, '-p', 'storage:=sqlite3')
     out, err = process.communicate(timeout=60)
     assert process.returncode == 2

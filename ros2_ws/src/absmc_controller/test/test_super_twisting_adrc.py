@@ -110,6 +110,7 @@ def defaults(name):
     return build_controller(values, 1, 1e-3, name)
 
 
+@pytest.mark.slow  # quick tier: under 3 minutes (pytest.ini)
 def test_adrc_tracks_paper_sims_reference_on_the_analytic_plant():
     """Defaults wc = 50, wo = 300 rad/s, wi = 500 1/s. The residual e ~ 3*F'/(wo*wc^2) with F
     the total disturbance: halving wc quadruples it, halving wo doubles it (2026-12-17:
@@ -122,6 +123,7 @@ def test_adrc_tracks_paper_sims_reference_on_the_analytic_plant():
     assert closed_loop(Adrc(MODEL, 50.0, 150.0, 500.0, 0.0, 1e-3)) > 1.6 * error
 
 
+@pytest.mark.slow  # quick tier: under 3 minutes (pytest.ini)
 def test_super_twisting_tracks_paper_sims_reference_on_the_analytic_plant():
     """2026-12-17: 4.0e-5 rad (t >= 5 s), below ABSMC + NDO's 3.1e-4 rad."""
     controller = defaults('super_twisting')

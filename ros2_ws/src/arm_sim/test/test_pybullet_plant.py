@@ -102,6 +102,7 @@ def open_loop_runs(name, substeps=4, samples=SAMPLES_10_S):
     return tuple(runs)
 
 
+@pytest.mark.slow  # quick tier: under 3 minutes (pytest.ini)
 @pytest.mark.parametrize('name', sorted(CASES))
 def test_open_loop_agrees_with_the_analytic_plant(name):
     analytic, bullet = open_loop_runs(name)

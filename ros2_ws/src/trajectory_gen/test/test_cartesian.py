@@ -128,6 +128,7 @@ def test_ik_solution_does_not_depend_on_the_seed(kinematics):
 
 
 # --- smoothness --------------------------------------------------------------------------
+@pytest.mark.slow  # quick tier: under 3 minutes (pytest.ini)
 @pytest.mark.parametrize('name', ['circle', 'box_carry'])
 def test_starts_at_the_initial_posture_and_rests_outside(name):
     trajectory = dict(both())[name]
@@ -280,6 +281,7 @@ def test_circle_through_the_start_needs_no_approach():
     np.testing.assert_allclose(path.centers[1], path.centers[0] * MIRROR, atol=1e-12)
 
 
+@pytest.mark.slow  # quick tier: under 3 minutes (pytest.ini)
 def test_circle_plane_normal_and_position_only(kinematics):
     axes = cartesian_tasks._plane_axes(values(circle__plane='normal', circle__normal=[0, 0, 2.0]))
     np.testing.assert_allclose(axes, cartesian_tasks.PLANE_AXES['xy'], atol=1e-15)
