@@ -307,7 +307,9 @@ def test_main_plays_a_bag_to_its_end(bag):
     assert f'published {total} messages on 3 topics' in out
 
 
-def test_sigint_stops_a_looping_player(bag):
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_sigint_stops_a_looping_player(bag, signum):
+    # Through run_nodes' StopRequest: a stop between callbacks, exit code 0, no account.
     path, _ = bag
     process = _player_process(path, '--loop', '--rate', '0.5')
     lines = []
@@ -322,15 +324,66 @@ def test_sigint_stops_a_looping_player(bag):
             time.sleep(0.05)
         time.sleep(0.5)
         assert process.poll() is None
-        process.send_signal(signal.SIGINT)
-        process.wait(timeout=10)
+        process.send_signal(signum)
+        out, _ = process.communicate(timeout=10)
     finally:
         if process.poll() is None:
             process.kill()
     reader.join(timeout=10)
     err = ''.join(lines)
     assert process.returncode == 0, err
-    assert 'Traceback' not in err
+    assert 'Traceback' not in err and 'error' not in err, err
+    assert 'published' not in out, out
+
+
+# A subreaper between this test and a shell that starts the player: once the shell is
+# killed, the orphaned player becomes this helper's child, which reports its exit code.
+SUBREAPER = """
+import ctypes, os, subprocess, sys
+ctypes.CDLL(None, use_errno=True).prctl(36, 1, 0, 0, 0)  # PR_SET_CHILD_SUBREAPER
+shell = subprocess.Popen(['sh', '-c', '"$@" 2> "$0" & echo $!; wait', *sys.argv[1:]],
+                         stdout=subprocess.PIPE, text=True)
+print(shell.pid, shell.stdout.readline().strip(), flush=True)
+while True:
+    pid, status = os.waitpid(-1, 0)
+    if pid != shell.pid:
+        print(os.waitstatus_to_exitcode(status), flush=True)
+        break
+"""
+
+
+def test_the_player_stops_when_its_parent_dies(bag, tmp_path):
+    # run_nodes' stop_with_parent: the kernel sends SIGTERM, a stop request (exit code 0).
+    path, _ = bag
+    err_file = tmp_path / 'player.err'
+    helper = subprocess.Popen(
+        [sys.executable, '-c', SUBREAPER, str(err_file), sys.executable, '-m',
+         'absmc_bringup.player_node', str(path), '--loop', '--rate', '0.5'],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ))
+    shell = player = out = None
+    try:
+        shell, player = map(int, helper.stdout.readline().split())
+        deadline = time.monotonic() + 60
+        while 'playing' not in (err_file.read_text() if err_file.exists() else ''):
+            assert helper.poll() is None, helper.stderr.read()
+            assert time.monotonic() < deadline, 'the player did not start playing'
+            time.sleep(0.05)
+        os.kill(shell, signal.SIGKILL)
+        try:
+            out, _ = helper.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            pytest.fail('the player went on playing after its parent died')
+    finally:
+        if out is None:  # not reaped by the helper: the pids are still theirs
+            for pid in (player, shell, helper.pid):
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except (ProcessLookupError, TypeError):
+                    pass
+            helper.communicate()
+    err = err_file.read_text()
+    assert out.strip() == '0', err
+    assert 'Traceback' not in err and 'error' not in err, err
 
 
 # --- a bag recorded from the graph ---------------------------------------------------------
