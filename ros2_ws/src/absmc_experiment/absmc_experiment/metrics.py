@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from absmc_experiment import box_forces
 from absmc_experiment.errors import ExperimentError
 
 METRIC_UNITS = {
@@ -49,6 +50,7 @@ BOX_METRIC_UNITS = {
     'wrist_force_z_sum_deviation_max_n': 'N',
     'wrist_force_z_share_max': '',
     'box_height_range_m': 'm',
+    **box_forces.UNITS,     # Newton's law per sample (box_forces.load_force_metrics)
 }
 
 
@@ -273,8 +275,9 @@ def box_metrics(trace, mask):
         what it holds, pulling the arm down is negative), ``wrist_force_z_sum_mean_n``,
         ``wrist_force_z_sum_deviation_max_n`` (largest |sum(t) - its mean|: with the mean
         the weight carried, the worst sample's departure from it), ``wrist_force_z_share_max``
-        (the larger arm's share of the mean sum; 0.5 is an equal split) and
-        ``box_height_range_m`` ([lowest, highest] box centre height relative to t = 0).
+        (the larger arm's share of the mean sum; 0.5 is an equal split),
+        ``box_height_range_m`` ([lowest, highest] box centre height relative to t = 0) and
+        the per-sample Newton's-law keys of :func:`box_forces.load_force_metrics`.
     """
     vertical = np.asarray(trace.wrist_wrench, float)[mask][:, :, 2]
     height = np.asarray(trace.box_pose, float)[:, 2] - float(trace.box_pose[0, 2])
@@ -294,6 +297,7 @@ def box_metrics(trace, mask):
     if trace.box_closure_wrench is not None:
         result['weld_force_max_n'] = float(np.max(np.linalg.norm(
             trace.box_closure_wrench[mask, :3], axis=1)))
+    result.update(box_forces.load_force_metrics(trace, mask))
     return result
 
 
