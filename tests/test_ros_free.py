@@ -79,8 +79,9 @@ assert 'rclpy' not in sys.modules
 print('evaluated', sorted(m for m in sys.modules if m.startswith('absmc_experiment.')))
 """
 # The modules that evaluate a run (issue 10: moved from absmc_analysis below it).
-VOCABULARY = ['absmc_experiment.document', 'absmc_experiment.errors',
-              'absmc_experiment.metrics', 'absmc_experiment.realism_signals']
+VOCABULARY = ['absmc_experiment.box_forces', 'absmc_experiment.document',
+              'absmc_experiment.errors', 'absmc_experiment.metrics',
+              'absmc_experiment.realism_signals']
 
 
 def import_without_rclpy(names, code=CHILD):
