@@ -12,8 +12,10 @@ equal; the table says per run how far apart they are.
         --controllers absmc pid_rc --seeds 0-9 --out results/graph_vs_sweep
 
 Only cells without overrides are taken (a cell's overrides have no run_experiment
-option). Exit code 0 when every run matches to ``--tolerance`` (relative, default 0: bit
-for bit), 1 when one differs or fails, 2 for bad input.
+option), unless ``--overrides``: then each graph run of a cell with overrides gets the
+scenario file with those overrides written into it (OUT/<run>/scenario/<name>.yaml, the
+scenario's own file name). Exit code 0 when every run matches to ``--tolerance``
+(relative, default 0: bit for bit), 1 when one differs or fails, 2 for bad input.
 """
 
 import argparse
@@ -69,13 +71,31 @@ def difference(offline, graph):
     return worst, where, sorted(set(a) ^ set(b))
 
 
-def cells(sweep, controllers, seeds):
+def scenario_with(path, overrides, target):
+    """Write the scenario file ``path`` with a cell's overrides ({'section.name': value})."""
+    import yaml
+    from absmc_bringup.sweep_spec import nested_overrides
+    document = yaml.safe_load(Path(path).read_text())
+    for section, values in nested_overrides(overrides, '').items():
+        parameters = document.setdefault(section, {}).setdefault('ros__parameters', {})
+        for name, value in values.items():
+            *parents, leaf = name.split('.')
+            node = parameters
+            for part in parents:
+                node = node.setdefault(part, {})
+            node[leaf] = value
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(yaml.safe_dump(document, sort_keys=False))
+    return target
+
+
+def cells(sweep, controllers, seeds, with_overrides=False):
     found = []
     for path in sorted((sweep / 'cells').glob('*/cell.json')):
         if path.parent.name.startswith('.'):
             continue    # a cell being written (or left by a killed sweep)
         cell = json.loads(path.read_text())
-        if cell.get('status') == 'ok' and not cell.get('overrides') \
+        if cell.get('status') == 'ok' and (with_overrides or not cell.get('overrides')) \
                 and cell['controller'] in controllers and cell['seed'] in seeds:
             found.append((cell, path.parent / 'metrics.json'))
     return sorted(found, key=lambda item: (item[0]['controller'], item[0]['seed']))
@@ -89,14 +109,19 @@ def main(argv=None):
     parser.add_argument('--out', type=Path, required=True, help='where the graph runs go')
     parser.add_argument('--tolerance', type=float, default=0.0,
                         help='largest relative difference accepted (default 0)')
+    parser.add_argument('--overrides', action='store_true',
+                        help="also cells with overrides (the sweep spec's set, cases, "
+                             'grid), run on the scenario file with them written in')
     args = parser.parse_args(argv)
     if not (args.sweep / 'cells').is_dir():
         print(f'graph_vs_sweep: error: {str(args.sweep)!r} has no cells/ (not a sweep '
               'directory)', file=sys.stderr)
         return 2
-    selected = cells(args.sweep, set(args.controllers), set(parse_seeds(args.seeds)))
+    selected = cells(args.sweep, set(args.controllers), set(parse_seeds(args.seeds)),
+                     args.overrides)
     if not selected:
-        print(f'graph_vs_sweep: error: no ok cell without overrides of {args.controllers} '
+        which = 'ok cell' if args.overrides else 'ok cell without overrides'
+        print(f'graph_vs_sweep: error: no {which} of {args.controllers} '
               f'for seeds {args.seeds} in {str(args.sweep)!r}', file=sys.stderr)
         return 2
     print(f'{"controller":<16}{"seed":>5}{"wall s":>9}  {"max rel diff":>13}  where')
@@ -110,6 +135,14 @@ def main(argv=None):
             scenario = ROOT / cell['scenario_path']
             if not scenario.exists():
                 scenario = cell['scenario']
+            if cell.get('overrides'):
+                if not Path(str(scenario)).is_file():
+                    failed += 1
+                    print(f'{cell["controller"]:<16}{cell["seed"]:>5}{"":>9}  run failed: '
+                          f'the scenario file {str(scenario)!r} for the overrides is gone')
+                    continue
+                scenario = scenario_with(scenario, cell['overrides'],
+                                         out / 'scenario' / Path(str(scenario)).name)
             start = time.monotonic()
             result = subprocess.run(
                 ['bash', str(ROOT / 'scripts' / 'run_experiment.sh'), str(scenario),

@@ -46,3 +46,29 @@ def test_a_directory_that_is_not_a_sweep_is_refused(tmp_path):
                              'absmc', '--out', str(tmp_path / 'o')], capture_output=True,
                             text=True)
     assert result.returncode == 2 and 'no ok cell without overrides' in result.stderr
+
+
+def test_a_cell_with_overrides_runs_on_its_scenario_with_them_written_in(tmp_path):
+    from absmc_bringup.sweep_spec import nested_overrides
+    from absmc_experiment.scenario import find_scenario, Scenario
+    source = Path(find_scenario('exp2_disturbance_realistic'))
+    overrides = {'experiment.recovery_tolerance': 0.0005, 'arm_sim.disturbances': [],
+                 'absmc_controller.absmc.k1': 7.0}
+    target = graph_vs_sweep.scenario_with(source, overrides, tmp_path / 's' / source.name)
+    written, original = Scenario.load(str(target)), Scenario.load(str(source))
+    assert written.name == original.name and target.name == source.name
+    # what the sweep's cell ran: the original with the overrides, nothing else changed
+    expected = original.with_overrides(nested_overrides(overrides, ''))
+    assert written.experiment == expected.experiment
+    assert written.experiment['recovery_tolerance'] == 0.0005
+    assert written.nodes == expected.nodes
+    assert written.nodes['arm_sim']['disturbances'] == []
+    assert written.nodes['absmc_controller']['absmc.k1'] == [7.0]
+    assert written.nodes != original.nodes
+    # --overrides takes the cell that the default leaves out
+    cell = tmp_path / 'sweep' / 'cells' / 'abc'
+    cell.mkdir(parents=True)
+    (cell / 'cell.json').write_text(json.dumps({'status': 'ok', 'overrides': {'x': 1},
+                                                'controller': 'absmc', 'seed': 0}))
+    assert graph_vs_sweep.cells(tmp_path / 'sweep', {'absmc'}, {0}) == []
+    assert len(graph_vs_sweep.cells(tmp_path / 'sweep', {'absmc'}, {0}, True)) == 1
