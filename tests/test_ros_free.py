@@ -76,9 +76,10 @@ assert abs(joint['rms_error'] - 0.1) < 1e-12, joint
 assert joint['u_power_share_above_50hz'] > 0.99, joint
 assert document['realism'] == {'profile': 'p'}, document['realism']
 assert 'rclpy' not in sys.modules
-print('evaluated', sorted(m for m in sys.modules if m.startswith('absmc_experiment.')))
+print('not loaded', [name for name in sys.argv[1:] if name not in sys.modules])
 """
-# The modules that evaluate a run (issue 10: moved from absmc_analysis below it).
+# Modules that evaluate a run, loaded by that evaluation (issue 10: moved from absmc_analysis
+# below it).
 VOCABULARY = ['absmc_experiment.box_forces', 'absmc_experiment.document',
               'absmc_experiment.errors', 'absmc_experiment.metrics',
               'absmc_experiment.realism_signals']
@@ -100,9 +101,9 @@ def test_every_module_imports_without_rclpy(package):
 
 
 def test_the_trace_metrics_and_document_evaluate_a_run_without_rclpy():
-    result = import_without_rclpy([], EVALUATE)
+    result = import_without_rclpy(VOCABULARY, EVALUATE)
     assert result.returncode == 0, result.stderr[-3000:]
-    assert result.stdout.strip() == f'evaluated {VOCABULARY}'
+    assert result.stdout.strip() == 'not loaded []'
 
 
 def test_the_check_fails_on_a_module_that_needs_rclpy():

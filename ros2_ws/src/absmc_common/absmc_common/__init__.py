@@ -1,1 +1,2 @@
-"""ROS-free pieces shared by every package: errors, parameter specs, motor model, timing."""
+"""ROS-free pieces shared by every package: errors, parameter specs, motor model, timing,
+spatial helpers."""

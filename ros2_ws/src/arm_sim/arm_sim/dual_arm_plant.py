@@ -100,7 +100,7 @@ the next step's solve (the crossing resolved to one physics step).
 Modules: the inertia-change parser is :mod:`arm_sim.inertia_changes`, the box's model, URDF
 and weld record :mod:`arm_sim.payload`, the rigid-body queries (M, h, flange poses) and the
 nominal motor model :mod:`arm_sim.rigid_body`, the frame and quaternion helpers
-:mod:`arm_sim.frames`. This module keeps the plant alone, still over 500 lines (about 810
+:mod:`absmc_common.spatial`. This module keeps the plant alone, still over 500 lines (about 810
 of them the class): its methods (armature, weld, stiction, inertia switching, sensors) all
 act on one PyBullet state and share one closed-chain solve per step, so splitting the class
 would spread one state and one solve over several modules.
@@ -117,11 +117,11 @@ import pybullet
 from absmc_common.motor_model import MotorJointModel
 from absmc_common.parameters import per_joint
 from absmc_common.resources import Closing
+from absmc_common.spatial import (compose, invert, link_frame, Pose, quaternion_conjugate,
+                                  quaternion_multiply, rotation_vector, Wrench)
 from absmc_common.timing import ns_to_s
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.errors import ArmSimError
-from arm_sim.frames import (compose, invert, link_frame, Pose, quaternion_conjugate,
-                            quaternion_multiply, rotation_vector, Wrench)
 from arm_sim.inertia_changes import (InertiaChange, parse_inertia_change,
                                      split_disturbance_specs)
 from arm_sim.payload import Box, BOX_LINK, BOX_SIZE, box_urdf, Weld
@@ -827,7 +827,7 @@ class DualArmPlant(Closing, Plant):
             and quaternion (x, y, z, w) of the end-effector frame in the world (= torso)
             frame and in the arm's base frame (``left_base`` / ``right_base``), in double
             precision (composed from the centre-of-mass frames, see
-            :func:`arm_sim.frames.link_frame`).
+            :func:`absmc_common.spatial.link_frame`).
         """
         self._ensure_open()
         states = pybullet.getLinkStates(self._body, self._ee_links,

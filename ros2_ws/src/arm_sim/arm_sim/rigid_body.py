@@ -12,8 +12,8 @@ import pybullet
 
 from absmc_common.motor_model import MotorJointModel
 from absmc_common.parameters import per_joint
+from absmc_common.spatial import link_frame
 from arm_sim.errors import ArmSimError
-from arm_sim.frames import link_frame
 from arm_sim.inertia_changes import MOVING_LINKS
 from dual_arm_description import robot_model
 

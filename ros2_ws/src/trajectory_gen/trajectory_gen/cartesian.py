@@ -29,10 +29,11 @@ import time
 
 import numpy as np
 
+from absmc_common.spatial import orientation_error
 from dual_arm_description import robot_model
 from trajectory_gen import interpolation
 from trajectory_gen.errors import TrajectoryError
-from trajectory_gen.kinematics import orientation_error, SINGULAR
+from trajectory_gen.kinematics import SINGULAR
 
 SIDES = robot_model.SIDES
 JOINTS = len(robot_model.JOINT_NAMES)   # 14

@@ -31,6 +31,7 @@ joint path numerically is then legitimate.
 import numpy as np
 
 from absmc_common.resources import Closing
+from absmc_common.spatial import orientation_error, rotation_matrix
 from dual_arm_description import robot_model
 from trajectory_gen.errors import TrajectoryError
 
@@ -44,26 +45,6 @@ DAMPING = 0.02              # m/rad: the damping lambda at a singularity, in
 MAX_STEP = 0.2              # rad: largest joint step of one iteration (robustness far away)
 STEP_TOLERANCE = 1e-12      # rad: converged when the joint step is this small
 MAX_ITERATIONS = 200
-
-
-def _rotation(quaternion):
-    """Rotation matrix (3, 3) of a unit quaternion (x, y, z, w), in double precision."""
-    x, y, z, w = quaternion
-    return np.array((
-        (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)),
-        (2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)),
-        (2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y))))
-
-
-def orientation_error(rotation, target):
-    """Rotation vector (3,) in rad, approximately taking ``rotation`` to ``target``.
-
-    ``0.5 * sum_i r_i x t_i`` over the columns r_i, t_i, i.e. the axial vector of the
-    antisymmetric part of ``target @ rotation.T``: exact direction, magnitude sin(angle);
-    zero exactly when the rotations agree.
-    """
-    m = target @ rotation.T
-    return 0.5 * np.array((m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]))
 
 
 class DualArmKinematics(Closing):
@@ -122,7 +103,7 @@ class DualArmKinematics(Closing):
             ee_state = pybullet.getLinkState(self._body, self._ee[side], physicsClientId=cid)
             # Hand frame origin in the hand's centre-of-mass (inertial) frame: the documented
             # reading of calculateJacobian's point (see _calibrate_jacobian_point).
-            r_inertial = _rotation(ee_state[3])
+            r_inertial = rotation_matrix(ee_state[3])
             self._jacobian_point[side] = (-r_inertial.T @ np.asarray(ee_state[2])).tolist()
         self._calibrate_jacobian_point()
 
@@ -152,8 +133,8 @@ class DualArmKinematics(Closing):
     @staticmethod
     def _link_frame(state):
         """(origin (3,), rotation (3, 3)) in the world of a link, from its COM frame."""
-        r_com = _rotation(state[1])
-        r_inertial = _rotation(state[3])
+        r_com = rotation_matrix(state[1])
+        r_inertial = rotation_matrix(state[3])
         rotation = r_com @ r_inertial.T
         origin = np.asarray(state[0]) - rotation @ np.asarray(state[2])
         return origin, rotation
@@ -309,4 +290,4 @@ class DualArmKinematics(Closing):
         return q, position_error, angle_error, jac
 
 
-__all__ = ['DualArmKinematics', 'orientation_error']
+__all__ = ['DualArmKinematics']
