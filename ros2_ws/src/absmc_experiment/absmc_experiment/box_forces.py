@@ -111,14 +111,14 @@ def load_force_metrics(trace, mask, load_mass=None, gravity=GRAVITY):
     result['load_mass_fit_kg'] = fit
     result['wrist_force_z_newton_residual_max_n'] = float(residual.max())
     result['wrist_force_z_newton_residual_rms_n'] = float(np.sqrt(np.mean(residual ** 2)))
-    held = _hold_samples(trace) & np.asarray(mask, bool)
+    held = hold_samples(trace) & np.asarray(mask, bool)
     if held.any():
         result['wrist_force_z_hold_weight_deviation_max_n'] = float(
             np.max(np.abs(force[held] + mass * gravity)))
     return result
 
 
-def _hold_samples(trace):
+def hold_samples(trace):
     """Samples inside a hold of the hands' reference (metrics.reference_holds' spans)."""
     time = np.asarray(trace.time, float)
     if trace.ee_reference is None:
