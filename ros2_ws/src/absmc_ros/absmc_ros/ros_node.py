@@ -40,7 +40,7 @@ from absmc_ros.sim_time import share_sim_time
 
 DRAIN_TIME = 0.2  # s spun after the last node finishes, for messages still queued
 SPIN_SLICE = 0.2  # s per executor call: how soon a stop request is noticed
-DRAIN_SLICE = 0.02  # s per executor call while a node drains after a stop request
+DRAIN_SLICE = 0.02  # s between two checks whether a node still drains after a stop request
 ACK_TIMEOUT = 2.0  # s a finished node waits for its reliable messages to be acknowledged
 
 
@@ -225,10 +225,7 @@ def run_nodes(factories, args=None, label=None):
             executor.spin_until_future_complete(wake, timeout_sec=SPIN_SLICE)
         drainers = [hooks for hooks in map(Lifecycle, nodes) if hooks.drains]
         if stop.requested and drainers:
-            never = Future()
-            while rclpy.ok() and not stop.immediate and \
-                    any([hooks.draining(stop) for hooks in drainers]):
-                executor.spin_until_future_complete(never, timeout_sec=DRAIN_SLICE)
+            drain(executor, nodes, drainers, stop)
         # From here a second Ctrl-C interrupts the teardown, as it does in any program.
         stop.restore()
         if finished.done():
@@ -254,6 +251,39 @@ def run_nodes(factories, args=None, label=None):
                 node.destroy_node()
             rclpy.try_shutdown()
     return code
+
+
+def drain(executor, nodes, drainers, stop):
+    """Spin the draining nodes alone until none drains any more or a second signal.
+
+    The other nodes leave the executor first: a container's loop would otherwise go on
+    and keep the drainers' topics busy. A steady-clock timer ends the spin (as in
+    :func:`run_nodes`, a spin need not return while callbacks are always due).
+
+    Parameters
+    ----------
+    executor : rclpy executor holding ``nodes``
+    nodes : sequence of rclpy.node.Node
+    drainers : sequence of Lifecycle
+        The nodes that offer ``draining``.
+    stop : StopRequest
+    """
+    draining = {id(hooks.node) for hooks in drainers}
+    for node in nodes:
+        if id(node) not in draining:
+            executor.remove_node(node)
+    drained = Future()
+
+    def check():
+        if not drained.done() and (
+                stop.immediate or not any([hooks.draining(stop) for hooks in drainers])):
+            drained.set_result(None)
+    timer = drainers[0].node.create_timer(DRAIN_SLICE, check,
+                                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+    check()
+    while rclpy.ok() and not drained.done():
+        executor.spin_until_future_complete(drained, timeout_sec=SPIN_SLICE)
+    drainers[0].node.destroy_timer(timer)
 
 
 def wait_for_acknowledgements(nodes, timeout):

@@ -1,6 +1,7 @@
 """The process-level helpers every node's main() uses."""
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -93,3 +94,60 @@ def test_stop_request_records_signals_and_gives_them_back():
     finally:
         stop.restore()
     assert (signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)) == before
+
+
+# A busy loop node (a container's plant: its callbacks are always due) and a node that
+# drains for 0.3 s after a stop request, then reports in finish(); exit code from finish.
+DRAINING = BUSY_PUBLISHER.replace('sys.exit(', '# ') + """
+class Drainer(Node):
+    def __init__(self):
+        super().__init__('drainer')
+        self.drained_at = None
+        self.ticks_at_stop = None
+
+    def draining(self, stop):
+        if self.ticks_at_stop is None:
+            self.ticks_at_stop = busy.ticks
+        if time.monotonic() < stop.time + 0.3:
+            return True
+        self.drained_at = self.drained_at or time.monotonic() - stop.time
+        return False
+
+    def finish(self, code):
+        print(f'drained {self.drained_at:.2f} s; loop ticks while draining '
+              f'{busy.ticks - self.ticks_at_stop}; code {code}', flush=True)
+        return 7
+
+class CountingBusy(Busy):
+    def tick(self):
+        self.ticks = getattr(self, 'ticks', 0) + 1
+        super().tick()
+
+def make_busy():
+    global busy
+    busy = CountingBusy()
+    return busy
+
+sys.exit(run_nodes([make_busy, Drainer], [], label='draining'))
+"""
+
+
+def test_after_a_stop_only_the_draining_nodes_spin_then_finish_gives_the_code():
+    process = subprocess.Popen([sys.executable, '-c', DRAINING], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True,
+                               env={**os.environ, 'ROS_DOMAIN_ID': '97'})
+    try:
+        assert process.stdout.readline() == 'ready\n'
+        time.sleep(0.3)
+        process.send_signal(signal.SIGINT)
+        out, err = process.communicate(timeout=20)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 7, out + err
+    match = re.search(r'drained (\S+) s; loop ticks while draining (\d+); code (\d+)', out)
+    assert match, out
+    drained, ticks, code = float(match[1]), int(match[2]), int(match[3])
+    assert 0.3 <= drained < 5.0 and code == 0, out
+    # The check that starts the drain may run one last tick of the loop, no more.
+    assert ticks <= 1, out
