@@ -43,16 +43,38 @@ def parse_seeds(text):
     return seeds
 
 
+def _number(value):
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _flatten(prefix, value, flat):
+    """A number, a list of numbers (and lists) or a map of them into 'prefix[.key][i]'.
+
+    None (a metric not defined: a recovery that never came) is NaN, so that None against a
+    number is a difference, None against None is not.
+    """
+    if value is None:
+        flat[prefix] = math.nan
+    elif _number(value):
+        flat[prefix] = float(value)
+    elif isinstance(value, (list, tuple)):
+        for index, item in enumerate(value):
+            _flatten(f'{prefix}[{index}]', item, flat)
+    elif isinstance(value, dict):
+        for key, item in value.items():
+            _flatten(f'{prefix}.{key}', item, flat)
+
+
 def numbers(document):
-    """Flatten the metric sections of a metrics document: 'section.item.key' -> float."""
+    """Flatten the metric sections of a metrics document: 'section.item.key' -> float.
+
+    Per joint and per arm sections map an item to its metrics, ``box`` maps its metrics
+    directly ('box.key'); a list gives one number per element ('...key[i]', a recovery
+    time per change, the wrists' forces left and right).
+    """
     flat = {}
     for section in SECTIONS:
-        for item, values in (document.get(section) or {}).items():
-            if not isinstance(values, dict):
-                continue
-            for key, value in values.items():
-                if isinstance(value, (int, float)) and not isinstance(value, bool):
-                    flat[f'{section}.{item}.{key}'] = float(value)
+        _flatten(section, document.get(section) or {}, flat)
     return flat
 
 
@@ -163,7 +185,8 @@ def main(argv=None):
         failed += bool(worst > args.tolerance)
         note = where if worst else 'equal'
         if unmatched:
-            note += f'; in one document only: {", ".join(unmatched[:3])}'
+            note += (f'; {len(unmatched)} in one document only: '
+                     f'{", ".join(unmatched[:3])}{", ..." if len(unmatched) > 3 else ""}')
         print(f'{cell["controller"]:<16}{cell["seed"]:>5}{wall:>9.1f}  {worst:>13.3g}  {note}')
     print(f'{len(selected) - failed} of {len(selected)} graph runs match the offline cells'
           f' (relative tolerance {args.tolerance:g})')

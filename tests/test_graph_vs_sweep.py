@@ -72,3 +72,22 @@ def test_a_cell_with_overrides_runs_on_its_scenario_with_them_written_in(tmp_pat
                                                 'controller': 'absmc', 'seed': 0}))
     assert graph_vs_sweep.cells(tmp_path / 'sweep', {'absmc'}, {0}) == []
     assert len(graph_vs_sweep.cells(tmp_path / 'sweep', {'absmc'}, {0}, True)) == 1
+
+
+def test_the_box_section_and_lists_are_compared_and_none_differs_from_a_number():
+    offline = {'box': {'wrist_force_z_mean_n': [-15.0, -16.0], 'weld_drift_max_m': 1e-5},
+               'per_arm': {'left': {'recovery_time_s': [0.1, None], 'ee_rms_error_m': 1.0}}}
+    assert graph_vs_sweep.difference(offline, offline)[:2] == (0.0, '')
+    graph = {'box': {'wrist_force_z_mean_n': [-15.0, -16.8], 'weld_drift_max_m': 1e-5},
+             'per_arm': offline['per_arm']}
+    worst, where, _ = graph_vs_sweep.difference(offline, graph)
+    assert worst == pytest.approx(0.8 / 16.8) and where == 'box.wrist_force_z_mean_n[1]'
+    graph = {'box': offline['box'],
+             'per_arm': {'left': {'recovery_time_s': [0.1, 0.2], 'ee_rms_error_m': 1.0}}}
+    worst, where, _ = graph_vs_sweep.difference(offline, graph)
+    assert worst == float('inf') and where == 'per_arm.left.recovery_time_s[1]'
+    # a graph document without the box section: its keys listed, not compared
+    worst, _, unmatched = graph_vs_sweep.difference(offline, {'per_arm': offline['per_arm']})
+    assert worst == 0.0
+    assert unmatched == ['box.weld_drift_max_m', 'box.wrist_force_z_mean_n[0]',
+                         'box.wrist_force_z_mean_n[1]']
