@@ -12,9 +12,10 @@ the teardown. A node takes part in it through these optional members, which
     Read on the last node only: its completion ends the run, its result (None: 0) is the
     exit code. Default: the run lasts until a stop request or an external shutdown.
 ``draining(stop) -> bool``
-    After a stop request (not an external shutdown), the executor spins on in short slices
-    while a node says it is still draining (messages queued for it); a second signal ends
-    the drain at once. ``stop`` is the :class:`StopRequest`. Default: no drain.
+    After a stop request (not an external shutdown), the nodes that offer it, and only
+    they, are spun on while one says it is still draining (messages queued for it; asked
+    every DRAIN_SLICE); a second signal ends the drain at once. ``stop`` is the
+    :class:`StopRequest`. Default: no drain.
 ``finish(code) -> int``
     Called once, in creation order, after the run ends whichever way (before any node is
     destroyed), with the exit code so far; returns the exit code: where a node prints its
