@@ -197,3 +197,29 @@ def link_frame(state):
     orientation = quaternion_multiply(state[1], quaternion_conjugate(state[3]))
     orientation /= math.sqrt(float(orientation @ orientation))
     return np.array(state[0], float) - rotate(orientation, state[2]), orientation
+
+
+def link_frame_matrix(state):
+    """A link's (URDF) frame from a PyBullet getLinkState result, as a rotation matrix.
+
+    As :func:`link_frame` (the link frame composed in double precision from the
+    centre-of-mass frame and the local inertial frame), in matrix form, for the hand
+    kinematics.
+
+    Parameters
+    ----------
+    state : sequence
+        getLinkState's result, as for :func:`link_frame`.
+
+    Returns
+    -------
+    origin : ndarray, shape (3,)
+        In m.
+    rotation : ndarray, shape (3, 3)
+        The link's axes in world coordinates (columns).
+    """
+    r_com = rotation_matrix(state[1])
+    r_inertial = rotation_matrix(state[3])
+    rotation = r_com @ r_inertial.T
+    origin = np.asarray(state[0]) - rotation @ np.asarray(state[2])
+    return origin, rotation

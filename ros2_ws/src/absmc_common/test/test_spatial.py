@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from absmc_common.spatial import (compose, invert, link_frame, orientation_error, Pose,
-                                  quaternion_conjugate, quaternion_multiply, rotate,
-                                  rotation_matrix, rotation_vector, Wrench)
+from absmc_common.spatial import (compose, invert, link_frame, link_frame_matrix,
+                                  orientation_error, Pose, quaternion_conjugate,
+                                  quaternion_multiply, rotate, rotation_matrix, rotation_vector,
+                                  Wrench)
 
 HALF = math.sqrt(0.5)
 Z90 = np.array((0.0, 0.0, HALF, HALF))          # 90 degrees about z
@@ -101,12 +102,16 @@ def test_link_frame_from_the_centre_of_mass_frame():
     inertial = (np.array((0.0, 0.05, -0.02)), random_quaternions(1, seed=12)[0])
     com_position, com_orientation = compose(link, inertial)
     # getLinkState's layout: COM position, COM orientation, local inertial position, ...
-    position, orientation = link_frame((com_position, com_orientation, inertial[0],
-                                        inertial[1]))
+    state = (com_position, com_orientation, inertial[0], inertial[1])
+    position, orientation = link_frame(state)
     np.testing.assert_allclose(position, link[0], atol=1e-15)
     np.testing.assert_allclose(rotation_matrix(orientation), rotation_matrix(link[1]),
                                atol=1e-15)
     assert np.linalg.norm(orientation) == pytest.approx(1.0, abs=1e-15)
+    # the matrix form: the same frame
+    origin, rotation = link_frame_matrix(state)
+    np.testing.assert_allclose(origin, link[0], atol=1e-15)
+    np.testing.assert_allclose(rotation, rotation_matrix(link[1]), atol=1e-15)
 
 
 def test_pose_and_wrench_name_their_fields():

@@ -31,7 +31,7 @@ joint path numerically is then legitimate.
 import numpy as np
 
 from absmc_common.resources import Closing
-from absmc_common.spatial import orientation_error, rotation_matrix
+from absmc_common.spatial import link_frame_matrix, orientation_error, rotation_matrix
 from dual_arm_description import robot_model
 from trajectory_gen.errors import TrajectoryError
 
@@ -99,7 +99,7 @@ class DualArmKinematics(Closing):
             state = pybullet.getLinkState(self._body, links[robot_model.BASE_LINKS[side]],
                                           computeForwardKinematics=True, physicsClientId=cid)
             # Fixed base frames: compose in double precision from the centre-of-mass frame.
-            self._base[side] = self._link_frame(state)
+            self._base[side] = link_frame_matrix(state)
             ee_state = pybullet.getLinkState(self._body, self._ee[side], physicsClientId=cid)
             # Hand frame origin in the hand's centre-of-mass (inertial) frame: the documented
             # reading of calculateJacobian's point (see _calibrate_jacobian_point).
@@ -129,15 +129,6 @@ class DualArmKinematics(Closing):
                     f'PyBullet Jacobian of {robot_model.EE_LINKS[side]} does not match its '
                     f'forward kinematics (error {error:.3g} m/rad)')
             self._jacobian_point[side] = list(point)
-
-    @staticmethod
-    def _link_frame(state):
-        """(origin (3,), rotation (3, 3)) in the world of a link, from its COM frame."""
-        r_com = rotation_matrix(state[1])
-        r_inertial = rotation_matrix(state[3])
-        rotation = r_com @ r_inertial.T
-        origin = np.asarray(state[0]) - rotation @ np.asarray(state[2])
-        return origin, rotation
 
     def close(self):
         """Disconnect the PyBullet client."""
@@ -196,7 +187,7 @@ class DualArmKinematics(Closing):
     def _pose(self, side):
         state = self._pb.getLinkState(self._body, self._ee[side], computeForwardKinematics=True,
                                       physicsClientId=self._client)
-        origin, rotation = self._link_frame(state)
+        origin, rotation = link_frame_matrix(state)
         base_origin, base_rotation = self._base[side]
         return base_rotation.T @ (origin - base_origin), base_rotation.T @ rotation
 
