@@ -1,9 +1,12 @@
-# Realistic twin of exp1_circle.yaml: the same task, plant, nominal models and gains,
-# on the realistic plant (realism profile realistic: friction with stiction, 48 V
+# Realistic twin of exp1_circle.yaml: the same task, plant and nominal models, on the
+# realistic plant (realism profile realistic: friction with stiction, 48 V
 # drives with a current limit, quantised encoders, differenced and filtered velocity,
 # noisy quantised currents, model error drawn from the seed; docs/scenarios.md).
 # Every section but realism and the description equals exp1_circle.yaml
-# (tests/test_realism_twins.py); only observer and controller gains may be retuned.
+# (tests/test_realism_twins.py); only observer and controller gains may be retuned, and
+# ABSMC + NDO's and PID + RC's are: tuned for the realistic dual arm
+# (docs/tuning/dual_arm_realistic.yaml; docs/experiments.md, "exp1_circle_realistic: the
+# dual arm tuned for the realistic plant").
 # Run another seed with --seed N.
 # The paper's experiment 1: both hands draw circles (trajectory_gen circle, inverse
 # kinematics with the hand orientations held) at the same time; no injected disturbance.
@@ -54,9 +57,18 @@ arm_sim:
 ndo_observer:
   ros__parameters:
     # Channel 2 (D2: gravity, coupling, payload, inertia changes) and channel 3 (D3).
-    gain_d2: [200.0, 200.0, 200.0, 200.0, 200.0, 200.0, 200.0, 200.0, 200.0, 200.0, 200.0, 200.0,
-              200.0, 200.0]
-    gain_d3: [50.0, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0, 50.0]
+    # Tuned with ABSMC + NDO for the realistic plant: best trial of
+    # docs/tuning/dual_arm_realistic/absmc.json (tests/test_tune.py).
+    gain_d2: [110.5109142153011, 110.5109142153011, 110.5109142153011, 110.5109142153011,
+              110.5109142153011, 110.5109142153011, 110.5109142153011, 110.5109142153011,
+              110.5109142153011, 110.5109142153011, 110.5109142153011, 110.5109142153011,
+              110.5109142153011, 110.5109142153011]
+    gain_d3: [78.22136642046596, 78.22136642046596, 78.22136642046596, 78.22136642046596,
+              78.22136642046596, 78.22136642046596, 78.22136642046596, 78.22136642046596,
+              78.22136642046596, 78.22136642046596, 78.22136642046596, 78.22136642046596,
+              78.22136642046596, 78.22136642046596]
+    estimate_filter_hz: [400.0]
+    filter_order: 2
     model:
       Kt: [0.1, 0.1, 0.07, 0.07, 0.07, 0.035, 0.035, 0.1, 0.1, 0.07, 0.07, 0.07, 0.035, 0.035]
       Mt: [2.97479706, 2.392318072, 0.9138647293, 0.8767938634, 0.292295767, 0.05564305324,
@@ -85,19 +97,37 @@ trajectory_gen:
 absmc_controller:
   ros__parameters:
     controller_type: absmc
-    # ABSMC + NDO, the same gains for every motor group (docs/experiments.md: the
-    # best of the candidates that meet the robustness envelope, in offline runs).
+    # ABSMC + NDO, the same gains for every motor group: exp1_circle.yaml's (the best of
+    # the candidates that meet the robustness envelope, docs/experiments.md) times the
+    # factors of the best trial of docs/tuning/dual_arm_realistic/absmc.json, with its
+    # order-2 input filters (tests/test_tune.py).
     absmc:
-      k1: [120.0, 120.0, 120.0, 120.0, 120.0, 120.0, 120.0, 120.0, 120.0, 120.0, 120.0, 120.0,
-           120.0, 120.0]
-      k2: [180.0, 180.0, 180.0, 180.0, 180.0, 180.0, 180.0, 180.0, 180.0, 180.0, 180.0, 180.0,
-           180.0, 180.0]
-      k3: [90.0, 90.0, 90.0, 90.0, 90.0, 90.0, 90.0, 90.0, 90.0, 90.0, 90.0, 90.0, 90.0, 90.0]
+      k1: [186.80160859855874, 186.80160859855874, 186.80160859855874, 186.80160859855874,
+           186.80160859855874, 186.80160859855874, 186.80160859855874, 186.80160859855874,
+           186.80160859855874, 186.80160859855874, 186.80160859855874, 186.80160859855874,
+           186.80160859855874, 186.80160859855874]
+      k2: [298.168096246009, 298.168096246009, 298.168096246009, 298.168096246009,
+           298.168096246009, 298.168096246009, 298.168096246009, 298.168096246009,
+           298.168096246009, 298.168096246009, 298.168096246009, 298.168096246009,
+           298.168096246009, 298.168096246009]
+      k3: [53.67057947978115, 53.67057947978115, 53.67057947978115, 53.67057947978115,
+           53.67057947978115, 53.67057947978115, 53.67057947978115, 53.67057947978115,
+           53.67057947978115, 53.67057947978115, 53.67057947978115, 53.67057947978115,
+           53.67057947978115, 53.67057947978115]
       mu2: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
       xi2: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
-      delta3: [6.0, 6.0, 6.0, 6.0, 6.0, 6.0, 6.0, 6.0, 6.0, 6.0, 6.0, 6.0, 6.0, 6.0]
-      xi3: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05]
+      delta3: [1.8186202818262105, 1.8186202818262105, 1.8186202818262105, 1.8186202818262105,
+               1.8186202818262105, 1.8186202818262105, 1.8186202818262105, 1.8186202818262105,
+               1.8186202818262105, 1.8186202818262105, 1.8186202818262105, 1.8186202818262105,
+               1.8186202818262105, 1.8186202818262105]
+      xi3: [0.01330305016414498, 0.01330305016414498, 0.01330305016414498, 0.01330305016414498,
+            0.01330305016414498, 0.01330305016414498, 0.01330305016414498, 0.01330305016414498,
+            0.01330305016414498, 0.01330305016414498, 0.01330305016414498, 0.01330305016414498,
+            0.01330305016414498, 0.01330305016414498]
       adaptive: false
+      velocity_filter_hz: [50.0]
+      current_filter_hz: [200.0]
+      filter_order: 2
     # PID per joint: the best offline (exp1) of the gains with Ms <= 2 that stay stable
     # for 0.5..2 x nominal inertia with one extra sample of delay; repetitive control
     # converges at every frequency (docs/experiments.md).
@@ -113,6 +143,7 @@ absmc_controller:
       filter_half_width: 150
       learning_start: 0.5
       learning_ramp: 0.5
+      filter_order: 2
     model:
       Kt: [0.1, 0.1, 0.07, 0.07, 0.07, 0.035, 0.035, 0.1, 0.1, 0.07, 0.07, 0.07, 0.035, 0.035]
       Mt: [2.97479706, 2.392318072, 0.9138647293, 0.8767938634, 0.292295767, 0.05564305324,
