@@ -32,7 +32,6 @@ their parameter services every ``parameter_period`` and served as ``/node.name``
 read-only here (a set request is answered with the current values).
 """
 
-import importlib
 import time
 
 import foxglove
@@ -47,6 +46,7 @@ from absmc_bringup.errors import BringupError
 from absmc_bringup.live_view import MESSAGE_ENCODING, ros2msg_schema, SCHEMA_ENCODING
 from absmc_bringup.live_view import Throttle, topic_rates
 from absmc_common.parameters import Param
+from absmc_ros import ros_messages
 from absmc_ros.ros_node import run_node
 from absmc_ros.ros_parameters import declare_parameters
 
@@ -71,14 +71,6 @@ PARAMETERS = [
 READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                         reliability=ReliabilityPolicy.BEST_EFFORT,
                         durability=DurabilityPolicy.VOLATILE)
-
-
-def _message_class(msgtype):
-    package, _, name = msgtype.rpartition('/')
-    try:
-        return getattr(importlib.import_module(package.replace('/', '.')), name)
-    except (ImportError, AttributeError, ValueError):
-        raise BringupError(f'message type {msgtype} is not importable in Python') from None
 
 
 class _Forwarded:
@@ -167,7 +159,7 @@ class FoxgloveBridgeNode(Node):
                 continue
             try:
                 name, schema = ros2msg_schema(types[0])
-                message_class = _message_class(types[0])
+                message_class = ros_messages.message_class(types[0], BringupError)
             except BringupError as error:
                 self._skipped.add(topic)
                 self.get_logger().warning(f'not forwarding {topic}: {error}')

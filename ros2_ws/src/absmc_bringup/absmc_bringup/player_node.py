@@ -43,7 +43,6 @@ partial playback is never silent.
 """
 
 import argparse
-import importlib
 import sys
 import threading
 import time
@@ -56,6 +55,7 @@ from rclpy.task import Future
 
 from absmc_bringup.errors import BringupError
 from absmc_common.errors import AbsmcError
+from absmc_ros.ros_messages import message_class
 from absmc_ros.ros_node import run_nodes
 
 PROG = 'player'
@@ -253,15 +253,6 @@ def playback_qos(offered):
     return profile
 
 
-def message_class(msgtype):
-    """The Python class of a ROS type name such as 'std_msgs/msg/Float64MultiArray'."""
-    package, _, name = msgtype.rpartition('/')
-    try:
-        return getattr(importlib.import_module(package.replace('/', '.')), name)
-    except (ImportError, AttributeError, ValueError):
-        raise PlayerError(f'message type {msgtype!r} is not importable in Python') from None
-
-
 # --- the node ------------------------------------------------------------------------------
 class PlayerNode(Node):
     """Publish a bag's messages with their recorded timing; see the module docstring.
@@ -319,7 +310,8 @@ class PlayerNode(Node):
         self._playback_publishers = {}
         for topic, recorded in self.bag.topics.items():
             self._playback_publishers[topic] = self.create_publisher(
-                message_class(recorded.msgtype), topic, playback_qos(recorded.offered))
+                message_class(recorded.msgtype, PlayerError), topic,
+                playback_qos(recorded.offered))
         how = 'as fast as possible' if rate is None else f'at rate {rate:g}'
         self.get_logger().info(
             f'playing {len(self._playback_publishers)} topics of {self.bag.path} {how}'

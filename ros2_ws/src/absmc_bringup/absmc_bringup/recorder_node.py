@@ -43,7 +43,6 @@ code is 0 (1 when a write failed, 2 for a configuration error). These are the no
 ``finished``, ``draining`` and ``finish`` of the run_nodes lifecycle (absmc_ros.ros_node).
 """
 
-import importlib
 import sys
 import time
 
@@ -56,6 +55,7 @@ from absmc_bringup.bag_writer import BagRecording, BagWriteError, qos_from_field
 from absmc_bringup.bag_writer import TIMESTAMP_MODES
 from absmc_common import graph
 from absmc_common.parameters import Param, ParameterError
+from absmc_ros import ros_messages
 from absmc_ros.ros_node import run_nodes
 from absmc_ros.ros_parameters import declare_parameters
 
@@ -259,7 +259,7 @@ class RecorderNode(Node):
             self.get_logger().warning(
                 f'{topic} is published with several types; recording {msgtype} only')
         try:
-            message_class = _message_class(msgtype)
+            message_class = ros_messages.message_class(msgtype, BagWriteError)
             handle = self.recording.add_topic(
                 topic, msgtype, [offered_qos(p.qos_profile) for p in same])
         except BagWriteError as error:
@@ -389,21 +389,6 @@ class RecorderNode(Node):
         """Close the bag, then destroy the node."""
         self.close()
         return super().destroy_node()
-
-
-def _message_class(msgtype):
-    """The Python class of a ROS type name such as 'std_msgs/msg/Float64MultiArray'.
-
-    Raises
-    ------
-    BagWriteError
-        When the type's Python package is not importable.
-    """
-    package, _, name = msgtype.rpartition('/')
-    try:
-        return getattr(importlib.import_module(package.replace('/', '.')), name)
-    except (ImportError, AttributeError, ValueError):
-        raise BagWriteError(f'message type {msgtype} is not importable in Python') from None
 
 
 def main(args=None):

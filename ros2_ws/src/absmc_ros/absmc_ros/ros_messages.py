@@ -1,9 +1,13 @@
-"""Message helpers shared by the nodes (ROS side): the graph's QoS and stamps.
+"""Message helpers shared by the nodes (ROS side): the graph's QoS, stamps, message classes.
 
 The nodes write and read their messages as CDR bytes (absmc_common.cdr).
 """
 
+import importlib
+
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from absmc_ros.errors import RosHelperError
 
 # Reliable and transient-local, for publishers and subscribers alike: a node that matches
 # late still receives the samples it missed (a lockstep run cannot advance without it),
@@ -21,3 +25,25 @@ GRAPH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
 def stamp_to_ns(stamp):
     """builtin_interfaces/Time as integer ns."""
     return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def message_class(msgtype, error=RosHelperError):
+    """The Python class of a ROS type name such as 'std_msgs/msg/Float64MultiArray'.
+
+    Parameters
+    ----------
+    msgtype : str
+        The type name, as the graph or a bag's schema gives it.
+    error : type, optional
+        The AbsmcError subclass to raise (the caller's, so its messages stay its own).
+
+    Raises
+    ------
+    error
+        When the type's Python package is not importable, or has no such message.
+    """
+    package, _, name = msgtype.rpartition('/')
+    try:
+        return getattr(importlib.import_module(package.replace('/', '.')), name)
+    except (ImportError, AttributeError, ValueError, TypeError):  # TypeError: '/msg/X'
+        raise error(f'message type {msgtype!r} is not importable in Python') from None
