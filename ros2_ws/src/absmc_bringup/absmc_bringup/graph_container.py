@@ -13,7 +13,9 @@ rosbag2's recorder component does, and then records without any inter-process tr
         --params-file recorder.yaml
 
 The process ends when arm_sim (if it is in the container) finishes its run, or on SIGINT;
-a recorder in it closes its bag either way.
+a recorder in it closes its bag either way (after SIGINT the other nodes stop at once and
+the recorder alone drains what is queued for it, as absmc_ros.ros_node.run_nodes does for
+any node that drains), and a failed write makes the exit code 1.
 
 The Foxglove bridge (``foxglove_bridge``, docs/live_view.md) can join too, as foxglove_bridge
 is composed in ROS 2: its readers then share the process's DDS participant, so a publisher
