@@ -69,12 +69,13 @@ def stop_with_parent(signum=signal.SIGTERM):
 
     The parent is the `ros2 run` that supervises the node: if it dies without forwarding a
     stop (killed, or failing on a full disk), the node stops instead of running on as an
-    orphan. Call it after :meth:`StopRequest.install`, so that the signal is a stop request.
+    orphan. Call it after :meth:`StopRequest.install`, so that the signal is a stop request;
+    ``signum`` 0 disarms it.
 
     Returns
     -------
     bool
-        Whether the request is armed.
+        Whether the request is armed (or disarmed).
     """
     if not sys.platform.startswith('linux'):
         return False
@@ -82,7 +83,7 @@ def stop_with_parent(signum=signal.SIGTERM):
     pr_set_pdeathsig = 1
     if ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, int(signum), 0, 0, 0) != 0:
         return False
-    if os.getppid() != _FIRST_PARENT:
+    if signum and os.getppid() != _FIRST_PARENT:
         os.kill(os.getpid(), signum)
     return True
 
@@ -197,7 +198,7 @@ def run_nodes(factories, args=None, label=None):
     enable_stack_dumps()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopRequest().install()
-    stop_with_parent()
+    with_parent = stop_with_parent()
     nodes = []
     code = 0
     try:
@@ -244,6 +245,9 @@ def run_nodes(factories, args=None, label=None):
         print(f'{label}: error: {error}', file=sys.stderr)
         code = 2
     finally:
+        # Also after a start-up error: a caller in this process (a test) gets its signal
+        # handlers back, and no parent-death signal.
+        stop.restore()
         try:
             for node in nodes:
                 code = Lifecycle(node).finish(code)
@@ -251,6 +255,8 @@ def run_nodes(factories, args=None, label=None):
             for node in nodes:
                 node.destroy_node()
             rclpy.try_shutdown()
+            if with_parent:
+                stop_with_parent(0)
     return code
 
 

@@ -1,5 +1,6 @@
 """The process-level helpers every node's main() uses."""
 
+import ctypes
 import os
 import re
 import signal
@@ -151,3 +152,26 @@ def test_after_a_stop_only_the_draining_nodes_spin_then_finish_gives_the_code():
     assert 0.3 <= drained < 5.0 and code == 0, out
     # The check that starts the drain may run one last tick of the loop, no more.
     assert ticks <= 1, out
+
+
+def _parent_death_signal():
+    value = ctypes.c_int(-1)
+    assert ctypes.CDLL(None, use_errno=True).prctl(2, ctypes.byref(value), 0, 0, 0) == 0
+    return value.value  # PR_GET_PDEATHSIG
+
+
+def test_a_start_up_error_is_one_line_and_leaves_the_caller_as_it_was(capsys):
+    from absmc_common.errors import AbsmcError
+    from absmc_ros.ros_node import run_nodes
+
+    def refused():
+        raise AbsmcError('bad value 3: expected 1 or 2')
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    assert _parent_death_signal() == 0
+    code = run_nodes([refused], [], label='refused')
+    assert code == 2
+    assert capsys.readouterr().err == 'refused: error: bad value 3: expected 1 or 2\n'
+    # A main() called in a test's process gives back the signal handlers and the parent
+    # death signal it set.
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+    assert _parent_death_signal() == 0
