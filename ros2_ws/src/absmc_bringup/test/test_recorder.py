@@ -362,6 +362,7 @@ def test_sigterm_also_leaves_a_valid_bag(context, tmp_path):
         t: 500 for t in TOPICS}
 
 
+@pytest.mark.slow  # quick tier: under 3 minutes (pytest.ini)
 def test_a_failed_write_ends_the_run_with_exit_code_1(context, tmp_path):
     # The bag's file may grow 64 KiB more once the recorder is subscribed (RLIMIT_FSIZE set
     # from here: Python ignores SIGXFSZ, so the write fails with EFBIG, as on a full disk).
