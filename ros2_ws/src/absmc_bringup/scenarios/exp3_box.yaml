@@ -102,6 +102,27 @@ absmc_controller:
       kd: [7.12, 5.06, 6.75, 6.47, 0.933, 3.79, 1.6, 7.12, 5.06, 6.75, 6.47, 0.933, 3.79, 1.6]
       period: 0.0
       learning_gain: 0.0
+    # issue 14: ABSMC without NDO, sgn SMC and super-twisting SMC tuned for the ideal dual
+    # arm (docs/tuning/dual_arm_ideal_issue14.yaml, each its best trial; one value, [v],
+    # for every joint of both arms, as the tool searches; docs/experiments.md, "Six
+    # controllers"). The shipped absmc and pid_rc sections above are unchanged.
+    absmc_no_ndo:
+      k1: [531.8531422424202]
+      k2: [385.2231328191667]
+      k3: [335.42464660272634]
+      delta3: [557.2803505088157]
+      xi3: [0.9298471830974738]
+    smc_sign:
+      k1: [105.12442962693532]
+      k2: [153.73754228912776]
+      k3: [300.96996172274737]
+      delta3: [310.063332750491]
+    super_twisting:
+      k1: [583.6263212127706]
+      k2: [465.5480781584373]
+      k3: [149.59461256006944]
+      sta_k1: [20.38721071968737]
+      sta_k2: [3573.6252235443653]
     model:
       Kt: [0.1, 0.1, 0.07, 0.07, 0.07, 0.035, 0.035, 0.1, 0.1, 0.07, 0.07, 0.07, 0.035, 0.035]
       Mt: [2.97479706, 2.392318072, 0.9138647293, 0.8767938634, 0.292295767, 0.05564305324,
