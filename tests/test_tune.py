@@ -3,6 +3,7 @@
 The tiny study: 3 trials of paper_sim_realistic cut to 1 s (window from 0.5 s), one seed.
 """
 
+import functools
 import json
 from pathlib import Path
 
@@ -178,3 +179,32 @@ def test_the_twin_holds_the_issue14_tuning_result(controller):
     for section, values in _frozen_keys(spec, controller, result).items():
         for name, value in values.items():
             assert twin[section][name] == value, f'{section}.{name}'
+
+
+DUAL_ARM_SPEC = ROOT / 'docs' / 'tuning' / 'dual_arm_ideal_issue14.yaml'
+SCENARIOS = ROOT / 'ros2_ws' / 'src' / 'absmc_bringup' / 'scenarios'
+
+
+@functools.lru_cache(maxsize=1)
+def _dual_arm_spec():
+    # validated once: its box corners build the 14-joint cores (about 5 s)
+    return tune.TuningSpec.read(DUAL_ARM_SPEC).document
+
+
+@pytest.mark.parametrize('scenario', ('exp1_circle', 'exp2_disturbance', 'exp3_box'))
+@pytest.mark.parametrize('controller', ('absmc_no_ndo', 'smc_sign', 'super_twisting'))
+def test_the_dual_arm_holds_the_issue14_tuning_result(controller, scenario):
+    # the three nonlinear laws tuned on the ideal dual arm (one task, frozen in the three
+    # experiments, as their ABSMC + NDO and PID gains are shared); absmc was tuned there as
+    # a fairness check only: its shipped gains stay
+    result = json.loads((DUAL_ARM_SPEC.with_suffix('') / f'{controller}.json').read_text())
+    spec = _dual_arm_spec()
+    assert result['spec'] == spec
+    assert len(result['trials']) == spec['trials']
+    assert result['best']['cost'] == min(t['cost'] for t in result['trials'])
+    sections = read_parameter_file(SCENARIOS / f'{scenario}.yaml')
+    frozen = _frozen_keys(spec, controller, result)
+    assert list(frozen) == ['absmc_controller']
+    for name, value in frozen['absmc_controller'].items():
+        # a scalar of the search is [v] there: one value for every joint
+        assert sections['absmc_controller'][name] == value, f'{scenario}: {name}'
