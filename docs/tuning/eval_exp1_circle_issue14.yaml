@@ -1,8 +1,9 @@
 # exp1_circle (ideal dual arm, 14 joints), the six controllers, one run each (the plant is
 # deterministic: no seed), docs/experiments.md, "Six controllers (issue 14)". ABSMC + NDO
 # and PID + RC carry exp1_circle.yaml's tuned per-joint gains; absmc_no_ndo, smc_sign and
-# super_twisting have no section there and run on their defaults (the single-link
-# paper_sim gains for every joint, not tuned for the dual arm). adrc: the gains below, tuned
+# super_twisting its issue-14 sections (tuned for the ideal dual arm by
+# docs/tuning/dual_arm_ideal_issue14.yaml; before them, they ran on their defaults, the
+# single-link paper_sim gains for every joint). adrc: the gains below, tuned
 # by the dual arm's procedure (scripts/tune_adrc_ideal_issue14.py --dual-arm, then the
 # offline step docs/tuning/exp1_circle_adrc_issue14.yaml: its per-group optima, 2026-12-17);
 # only the adrc cell reads them. About 20 s of CPU a run.
