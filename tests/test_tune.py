@@ -84,7 +84,35 @@ def test_a_diverging_run_costs_the_failure_cost(tmp_path):
     assert cost == 2.5
 
 
+def test_the_ee_cost_is_the_worse_arms_ee_rms_error_and_needs_arms(tmp_path):
+    # cost_error: ee on the dual arm (0.3 s of exp1_circle), then on a single joint
+    spec = tune.TuningSpec({'scenario': 'exp1_circle', 'seeds': [0], 'trials': 1,
+                            'cost_error': 'ee',
+                            'set': {'arm_sim.duration': 0.3,
+                                    'experiment.evaluation_start': 0.1},
+                            'controllers': {'absmc_no_ndo': {'space': {
+                                'absmc_controller.absmc_no_ndo.k1': [10.0, 20.0]}}}}, tmp_path)
+    values = {'absmc_controller.absmc_no_ndo.k1': 15.0}
+    cost, metrics, reason = tune.run_cost(spec.scenario_for('absmc_no_ndo', values, 0), 1e-7,
+                                          1.0, spec.cost_error)
+    assert reason is None and 0.0 < metrics['ee_rms_error_m'] < 0.1
+    assert metrics['ee_rms_error_m'] != metrics['rms_error']
+    assert cost == metrics['ee_rms_error_m'] + 1e-7 * metrics['tv_u_per_s']
+    single = tune.TuningSpec({'scenario': 'paper_sim', 'seeds': [0], 'trials': 1,
+                              'set': {'arm_sim.duration': 0.2,
+                                      'experiment.evaluation_start': 0.1},
+                              'controllers': {'absmc': {'space': {
+                                  'absmc_controller.absmc.k1': [10.0, 20.0]}}}}, tmp_path)
+    scenario = single.scenario_for('absmc', {'absmc_controller.absmc.k1': 15.0}, 0)
+    cost, metrics, reason = tune.run_cost(scenario, 1e-7, 1.0, 'ee')
+    assert cost == 1.0 and 'no per-arm metrics' in reason
+    assert tune.run_cost(scenario, 1e-7, 1.0)[0] < 1.0
+
+
 @pytest.mark.parametrize('document, message', [
+    ({'scenario': 'paper_sim_realistic', 'seeds': [1], 'trials': 1, 'cost_error': 'arm',
+      'controllers': {'absmc': {'space': {'absmc_controller.absmc.k1': [5.0, 10.0]}}}},
+     "cost_error: 'arm'; expected one of: joint, ee"),
     ({'scenario': 'paper_sim_realistic', 'seeds': [1], 'trials': 1, 'bogus': 1},
      "unknown key 'bogus'"),
     ({'scenario': 'paper_sim_realistic', 'seeds': [], 'trials': 1, 'controllers': {}},
