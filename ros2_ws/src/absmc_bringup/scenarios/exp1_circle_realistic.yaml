@@ -128,21 +128,30 @@ absmc_controller:
       velocity_filter_hz: [50.0]
       current_filter_hz: [200.0]
       filter_order: 2
-    # PID per joint: the best offline (exp1) of the gains with Ms <= 2 that stay stable
-    # for 0.5..2 x nominal inertia with one extra sample of delay; repetitive control
-    # converges at every frequency (docs/experiments.md).
+    # PID per joint: exp1_circle.yaml's (the best offline of the gains with Ms <= 2 that
+    # stay stable for 0.5..2 x nominal inertia with one extra sample of delay) times the
+    # factors of the best trial of docs/tuning/dual_arm_realistic/pid_rc.json, with its
+    # learning gain and phase lead (tests/test_tune.py).
     pid_rc:
-      kp: [590.0, 590.0, 422.0, 422.0, 401.0, 138.0, 146.7, 590.0, 590.0, 422.0, 422.0, 401.0,
-           138.0, 146.7]
-      ki: [66100.0, 64700.0, 47400.0, 47400.0, 41100.0, 15100.0, 17340.0, 66100.0, 64700.0,
-           47400.0, 47400.0, 41100.0, 15100.0, 17340.0]
-      kd: [7.12, 5.06, 6.75, 6.47, 0.933, 3.79, 1.6, 7.12, 5.06, 6.75, 6.47, 0.933, 3.79, 1.6]
+      kp: [921.8476657591999, 921.8476657591999, 659.3554490684447, 659.3554490684447,
+           626.5439219821003, 215.6186065674061, 229.2119535031773, 921.8476657591999,
+           921.8476657591999, 659.3554490684447, 659.3554490684447, 626.5439219821003,
+           215.6186065674061, 229.2119535031773]
+      ki: [69250.38216306281, 67783.65697352744, 49659.12427426894, 49659.12427426894,
+           43058.86092135978, 15819.67882998863, 18166.43913324522, 69250.38216306281,
+           67783.65697352744, 49659.12427426894, 49659.12427426894, 43058.86092135978,
+           15819.67882998863, 18166.43913324522]
+      kd: [11.051794119433177, 7.8542244725185215, 10.4774733576087, 10.042852240552339,
+           1.4482196507628027, 5.882907263012886, 2.4835492403220627, 11.051794119433177,
+           7.8542244725185215, 10.4774733576087, 10.042852240552339, 1.4482196507628027,
+           5.882907263012886, 2.4835492403220627]
       period: 5.0
-      learning_gain: 1.0
-      phase_lead: 0
+      learning_gain: 1.0383682399042418
+      phase_lead: 10
       filter_half_width: 150
       learning_start: 0.5
       learning_ramp: 0.5
+      derivative_filter_hz: [0.0]
       filter_order: 2
     model:
       Kt: [0.1, 0.1, 0.07, 0.07, 0.07, 0.035, 0.035, 0.1, 0.1, 0.07, 0.07, 0.07, 0.035, 0.035]
