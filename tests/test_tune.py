@@ -18,6 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TUNING_SPEC = ROOT / 'docs' / 'tuning' / 'paper_sim_realistic.yaml'
 TUNING_RESULT = ROOT / 'docs' / 'tuning' / 'paper_sim_realistic'
 TWIN = ROOT / 'ros2_ws' / 'src' / 'absmc_bringup' / 'scenarios' / 'paper_sim_realistic.yaml'
+CONTROLLER_SECTIONS = ('absmc_controller.', 'ndo_observer.')
 
 TINY_SPEC = """
 scenario: paper_sim_realistic
@@ -236,3 +237,24 @@ def test_the_dual_arm_holds_the_issue14_tuning_result(controller, scenario):
     for name, value in frozen['absmc_controller'].items():
         # a scalar of the search is [v] there: one value for every joint
         assert sections['absmc_controller'][name] == value, f'{scenario}: {name}'
+
+
+@pytest.mark.parametrize('controller', ('absmc', 'pid_rc'))
+def test_the_dual_arm_twin_holds_the_realistic_tuning_result(controller):
+    # the realistic dual arm (docs/tuning/dual_arm_realistic.yaml): the best trial's factors
+    # resolved against exp1_circle's gains (best.frozen), frozen into exp1_circle_realistic
+    root = ROOT / 'docs' / 'tuning'
+    spec = tune.TuningSpec.read(root / 'dual_arm_realistic.yaml')
+    result = json.loads((root / 'dual_arm_realistic' / f'{controller}.json').read_text())
+    assert result['spec'] == spec.document
+    assert len(result['trials']) == spec.trials
+    best = min(result['trials'], key=lambda t: (t['cost'], t['number']))
+    assert result['best']['values'] == best['values']
+    assert result['best']['frozen'] == spec.frozen(controller, best['values'])
+    flat = {k: v for k, v in spec.common.items() if k.startswith(CONTROLLER_SECTIONS)}
+    flat.update(spec.controllers[controller]['set'])
+    flat.update(result['best']['frozen'])
+    twin = read_parameter_file(find_scenario('exp1_circle_realistic'))
+    for section, values in nested_overrides(flat, '').items():
+        for name, value in values.items():
+            assert twin[section][name] == value, f'{section}.{name}'
