@@ -12,8 +12,8 @@ neither (ROS-free).
 import math
 
 from absmc_common.graph import TOPIC_PARAMETER_CHANGES
+from absmc_common.timing import NS_PER_S
 
-_NS_PER_S = 1_000_000_000
 # rcl_interfaces/msg/ParameterType: the field of ParameterValue holding each type's value.
 _VALUE_FIELDS = {1: 'bool_value', 2: 'integer_value', 3: 'double_value', 4: 'string_value',
                  5: 'byte_array_value', 6: 'bool_array_value', 7: 'integer_array_value',
@@ -54,7 +54,7 @@ def parameter_changes(data, sample_period):
         return []
     events = []
     for index, message in enumerate(data[TOPIC_PARAMETER_CHANGES].messages or []):
-        stamp_ns = int(message.stamp.sec) * _NS_PER_S + int(message.stamp.nanosec)
+        stamp_ns = int(message.stamp.sec) * NS_PER_S + int(message.stamp.nanosec)
         events.append((stamp_ns, index, message))
     events.sort(key=lambda event: event[:2])   # two nodes' messages interleave as received
     current = {}
@@ -66,8 +66,8 @@ def parameter_changes(data, sample_period):
         for parameter in message.changed_parameters:
             new = parameter_value(parameter.value)
             changes.append({
-                'time': stamp_ns / _NS_PER_S,
-                'sample': int(round(stamp_ns / (sample_period * _NS_PER_S))),
+                'time': stamp_ns / NS_PER_S,
+                'sample': int(round(stamp_ns / (sample_period * NS_PER_S))),
                 'node': node, 'name': parameter.name,
                 'old': current.get((node, parameter.name)), 'new': new})
             current[(node, parameter.name)] = new

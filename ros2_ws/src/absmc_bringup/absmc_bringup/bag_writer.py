@@ -47,11 +47,11 @@ from rosbags.typesys import get_typestore, Stores
 
 from absmc_analysis.bag_files import RECORDER_INFO_KEY  # the reader's: one definition
 from absmc_bringup.errors import BringupError
+from absmc_common.timing import NS_PER_S
 
 TIMESTAMP_MODES = ('sample', 'receive')
 BAG_VERSION = 9
 
-_NS_PER_S = 1_000_000_000
 _STAMP_LE = struct.Struct('<iI')
 _STAMP_BE = struct.Struct('>iI')
 _STAMP_TYPES = ('std_msgs/msg/Header', 'builtin_interfaces/msg/Time')
@@ -215,7 +215,7 @@ def qos_from_fields(history='unknown', depth=0, reliability='unknown', durabilit
             return enum['UNKNOWN']
 
     def duration(ns):
-        sec, nsec = divmod(int(ns), _NS_PER_S)
+        sec, nsec = divmod(int(ns), NS_PER_S)
         return QosTime(sec=sec, nsec=nsec)
 
     return Qos(history=policy(QosHistory, history), depth=int(depth),
@@ -243,7 +243,7 @@ def read_stamp_ns(data):
     """
     unpack = _STAMP_LE.unpack_from if data[1] & 1 else _STAMP_BE.unpack_from
     sec, nanosec = unpack(data, 4)
-    return sec * _NS_PER_S + nanosec
+    return sec * NS_PER_S + nanosec
 
 
 class TopicHandle:

@@ -54,16 +54,16 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
 from rclpy.task import Future
 
 from absmc_bringup.errors import BringupError
+from absmc_bringup.playback import PlaybackSchedule
 from absmc_common.errors import AbsmcError
+from absmc_common.timing import NS_PER_S
 from absmc_ros.ros_messages import message_class
 from absmc_ros.ros_node import run_nodes
 
 PROG = 'player'
 DEFAULT_DEPTH = 100
 DEFAULT_MAX_GAP = 60.0              # s of log time: a longer gap between messages is skipped
-REBASE_BACKWARD_NS = 1_000_000_000  # a log time this far before the previous restarts timing
 _INFINITE_NS = 2**63 - 1
-_NS_PER_S = 1_000_000_000
 
 
 class PlayerError(BringupError):
@@ -243,7 +243,7 @@ def playback_qos(offered):
                     else DurabilityPolicy.VOLATILE))
     for name in ('deadline', 'lifespan', 'liveliness_lease_duration'):
         value = getattr(first, name)
-        ns = int(value.sec) * _NS_PER_S + int(value.nsec)
+        ns = int(value.sec) * NS_PER_S + int(value.nsec)
         if 0 < ns < _INFINITE_NS:
             setattr(profile, name, Duration(nanoseconds=ns))
     if _code(first.liveliness) == LivelinessPolicy.MANUAL_BY_TOPIC.value:
@@ -341,39 +341,19 @@ class PlayerNode(Node):
     def _play_once(self):
         publishers = self._playback_publishers
         published = self.published
-        scale = None if self.rate is None else 1e-9 / self.rate
         stop = self._stop
-        max_gap_ns = int(self.max_gap * _NS_PER_S)
-
-        def fits(timeline, log_ns):
-            last = timeline[2]
-            return last - REBASE_BACKWARD_NS <= log_ns <= last + max_gap_ns
-
-        # A timeline: [wall time of its base (s), log time of its base (ns), last log time].
-        current = saved = None
-        for topic, log_ns, data in self.bag.messages():
-            if stop.is_set():
-                return
-            if scale is not None:
-                # A jump in the log times (a message logged at receive time before the first
-                # sample stamp, decades after them; a new recording; a gap longer than
-                # max_gap) starts a new timeline at that message; a message that fits the
-                # timeline before the jump goes back to it, so an isolated outlier costs
-                # nothing.
-                if current is None:
-                    current = [time.monotonic(), log_ns, log_ns]
-                elif not fits(current, log_ns):
-                    if saved is not None and fits(saved, log_ns):
-                        current, saved = saved, current
-                    else:
-                        saved, current = current, [time.monotonic(), log_ns, log_ns]
-                        self.rebased += 1
-                current[2] = log_ns
-                wait = current[0] + (log_ns - current[1]) * scale - time.monotonic()
+        schedule = PlaybackSchedule(self.rate, int(self.max_gap * NS_PER_S))
+        try:
+            for topic, log_ns, data in self.bag.messages():
+                if stop.is_set():
+                    return
+                wait = schedule.due(log_ns, time.monotonic()) - time.monotonic()
                 if wait > 0.0 and stop.wait(wait):
                     return
-            publishers[topic].publish(data)
-            published[topic] += 1
+                publishers[topic].publish(data)
+                published[topic] += 1
+        finally:
+            self.rebased += schedule.rebased
 
     def finish(self, code):
         """After a playback to its end, print its account; the exit code (run_nodes hook).
