@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from absmc_bringup import tune
-from absmc_bringup.sweep_spec import nested_overrides
+from absmc_bringup.sweep_spec import nested_overrides, read_spec
 from absmc_common.parameters import read_parameter_file
 from absmc_experiment.scenario import find_scenario
 
@@ -258,3 +258,17 @@ def test_the_dual_arm_twin_holds_the_realistic_tuning_result(controller):
     for section, values in nested_overrides(flat, '').items():
         for name, value in values.items():
             assert twin[section][name] == value, f'{section}.{name}'
+
+
+def test_the_adrc_realistic_dual_arm_eval_holds_its_tuning_result():
+    # ADRC's gains stay out of the scenario (as on the ideal dual arm): its eval spec's set
+    root = ROOT / 'docs' / 'tuning'
+    spec = tune.TuningSpec.read(root / 'dual_arm_realistic.yaml')
+    result = json.loads((root / 'dual_arm_realistic' / 'adrc.json').read_text())
+    assert result['spec'] == spec.document and len(result['trials']) == spec.trials
+    best = min(result['trials'], key=lambda t: (t['cost'], t['number']))
+    assert result['best']['frozen'] == spec.frozen('adrc', best['values'])
+    evaluation = read_spec(root / 'dual_arm_realistic_eval_adrc.yaml')
+    assert evaluation['scenario'] == 'exp1_circle_realistic'
+    for key, value in result['best']['frozen'].items():
+        assert evaluation['set'][key] == value, key
