@@ -272,3 +272,25 @@ def test_the_adrc_realistic_dual_arm_eval_holds_its_tuning_result():
     assert evaluation['scenario'] == 'exp1_circle_realistic'
     for key, value in result['best']['frozen'].items():
         assert evaluation['set'][key] == value, key
+
+
+@pytest.mark.parametrize('controller', ('absmc_no_ndo', 'smc_sign', 'super_twisting'))
+def test_the_dual_arm_twin_holds_the_issue14_realistic_tuning_result(controller):
+    # issue 14's three nonlinear laws by the realistic dual arm's procedure (their own spec,
+    # docs/tuning/dual_arm_realistic_issue14.yaml), frozen into exp1_circle_realistic too
+    root = ROOT / 'docs' / 'tuning'
+    spec = tune.TuningSpec.read(root / 'dual_arm_realistic_issue14.yaml')
+    result = json.loads(
+        (root / 'dual_arm_realistic_issue14' / f'{controller}.json').read_text())
+    assert result['spec'] == spec.document
+    assert len(result['trials']) == spec.trials
+    best = min(result['trials'], key=lambda t: (t['cost'], t['number']))
+    assert result['best']['values'] == best['values']
+    assert result['best']['frozen'] == spec.frozen(controller, best['values'])
+    flat = {k: v for k, v in spec.common.items() if k.startswith(CONTROLLER_SECTIONS)}
+    flat.update(spec.controllers[controller]['set'])
+    flat.update(result['best']['frozen'])
+    twin = read_parameter_file(find_scenario('exp1_circle_realistic'))
+    for section, values in nested_overrides(flat, '').items():
+        for name, value in values.items():
+            assert twin[section][name] == value, f'{section}.{name}'
