@@ -42,6 +42,10 @@ ROOT = Path(__file__).resolve().parents[1]
 RUN = ROOT / 'scripts' / 'run_experiment.sh'
 COMPLETE = re.compile(r'run complete: (\d+) samples, ([\d.]+) s simulated in ([\d.]+) s wall')
 LABELS = {'rtf': 'real-time factor', 'in_time': 'commands in time', 'fresh': 'fresh commands'}
+# Lockstep, processes layout: the plant's first wait for the readers' acknowledgements can
+# time out (Fast DDS's heartbeat period, 3 s by default, is longer than its 2 s); the stall is
+# taken out of the wall time of both kinds (docs/live_view.md).
+STALL = re.compile(r'did not acknowledge sample \d+ within ([\d.]+) s')
 IN_TIME = re.compile(r'loop statistics: .*command_in_time_ratio ([\d.e+-]+)')
 # foxglove-sdk servers accept foxglove.sdk.v1 (tests/test_foxglove_bridge.py)
 SUBPROTOCOLS = ['foxglove.websocket.v1', 'foxglove.sdk.v1']
@@ -133,7 +137,9 @@ def run(scenario, out, live, options):
     if options.record:
         freshness = json.loads((out / 'metrics.json').read_text())['command_freshness']
         fresh = freshness['fresh'] / freshness['samples']
-    figures = {'rtf': float(found.group(2)) / float(found.group(3)),
+    stall = STALL.search(text)
+    wall = float(found.group(3)) - (float(stall.group(1)) if stall else 0.0)
+    figures = {'rtf': float(found.group(2)) / wall, 'stalled': stall is not None,
                'in_time': float(in_time.group(1)) if in_time else None, 'fresh': fresh}
     return figures, counts, cpu
 
@@ -167,6 +173,9 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     document = yaml.safe_load(Path(find_scenario(args.scenario)).read_text())
     document['arm_sim']['ros__parameters']['duration'] = args.duration
+    # a recorded run's metrics need an evaluation window inside the run
+    experiment = document['experiment']['ros__parameters']
+    experiment['evaluation_start'] = min(experiment['evaluation_start'], args.duration / 2)
     scenario = out / 'scenario.yaml'
     scenario.write_text(yaml.safe_dump(document))
     started = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
@@ -219,6 +228,10 @@ def main(argv=None):
         if column == figure:
             resolved = max(ratios) - min(ratios) < 0.10
     cpu_ratios = [p['live'][2] / p['plain'][2] for p in pairs]
+    stalled = sum(p[kind][0]['stalled'] for p in pairs for kind in ('plain', 'live'))
+    if stalled:
+        summary.append(f'{stalled} of {2 * len(pairs)} runs stalled once waiting for '
+                       'its readers to acknowledge (the stall taken out of their wall time)')
     print('\n' + '; '.join(summary) + f'. CPU time with / without: median '
           f'{_median_range(cpu_ratios)}. Offline runner (ceiling) real-time factor '
           f'{ceiling:.2f} on the same scenario.')
