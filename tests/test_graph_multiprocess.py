@@ -28,7 +28,7 @@ from absmc_ros.ros_messages import GRAPH_QOS
 from graph_helpers import subprocess_environment
 
 # Runs node graphs: the full tier only (scripts/test.sh --quick leaves it out), except for
-# the smoke tests of one paper_sim run through the graph.
+# the smoke test: one short paper_sim run through the graph.
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -70,6 +70,24 @@ def _short_scenario(tmp_path, duration):
     return path
 
 
+@pytest.mark.smoke
+def test_a_short_run_through_the_graph_records_every_sample_and_equals_offline(tmp_path):
+    # the quick tier's one graph run: 2 s of paper_sim, every node a process, recorded
+    scenario = _short_scenario(tmp_path, 2.0)
+    out = tmp_path / 'short'
+    result = _run(out, str(scenario))
+    assert result.returncode == 0, result.stdout + result.stderr + _logs(out)
+    info = yaml.safe_load((out / 'bag' / 'metadata.yaml').read_text())
+    counts = {entry['topic_metadata']['name']: entry['message_count']
+              for entry in info['rosbag2_bagfile_information']['topics_with_message_count']}
+    assert all(counts.get(topic) == 2000 for topic in PER_SAMPLE_TOPICS), counts
+    trace = read_trace(out / 'bag')
+    reference = offline.run(Scenario.load(str(scenario)))
+    np.testing.assert_allclose(trace.position, reference.position, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(trace.command, reference.command, rtol=0, atol=1e-9)
+    assert json.loads((out / 'metrics.json').read_text())['source'] == 'bag'
+
+
 @pytest.fixture(scope='module')
 def paper_sim_run(tmp_path_factory):
     out = tmp_path_factory.mktemp('graph') / 'paper_sim'
@@ -78,7 +96,6 @@ def paper_sim_run(tmp_path_factory):
     return out
 
 
-@pytest.mark.smoke
 def test_bag_holds_every_sample_once_with_1_ms_stamps(paper_sim_run):
     info = yaml.safe_load((paper_sim_run / 'bag' / 'metadata.yaml').read_text())
     info = info['rosbag2_bagfile_information']
@@ -103,7 +120,6 @@ def test_metrics_from_the_bag_meet_the_paper_sim_targets(paper_sim_run):
     assert freshness['samples'] == 19999 and freshness['fresh'] == 19999, freshness
 
 
-@pytest.mark.smoke
 def test_recorded_run_equals_the_offline_runner(paper_sim_run):
     trace = read_trace(paper_sim_run / 'bag')
     reference = offline.run(Scenario.load('paper_sim'))
@@ -134,7 +150,6 @@ def _documents_agree(document, reference, rtol):
             assert _close(document[key], value, rtol), (key, document[key], value)
 
 
-@pytest.mark.smoke
 def test_one_metrics_document_from_offline_the_bag_and_the_report(paper_sim_run, tmp_path):
     # issue 10: the offline runner, bag_metrics and report share one document builder
     scenario = Scenario.load('paper_sim')

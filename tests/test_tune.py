@@ -85,6 +85,7 @@ def test_a_diverging_run_costs_the_failure_cost(tmp_path):
     assert cost == 2.5
 
 
+@pytest.mark.slow  # builds the dual arm: the full tier only
 def test_the_ee_cost_is_the_worse_arms_ee_rms_error_and_needs_arms(tmp_path):
     # cost_error: ee on the dual arm (0.3 s of exp1_circle), then on a single joint
     spec = tune.TuningSpec({'scenario': 'exp1_circle', 'seeds': [0], 'trials': 1,
@@ -196,6 +197,7 @@ def test_the_twin_holds_the_recorded_tuning_result(controller):
             assert twin[section][name] == value, f'{section}.{name}'
 
 
+@pytest.mark.slow  # builds the dual arm: the full tier only
 @pytest.mark.parametrize('controller', ('super_twisting', 'adrc'))
 def test_the_twin_holds_the_issue14_tuning_result(controller):
     # issue 14's two controllers, tuned by the same procedure from a spec of their own
@@ -220,6 +222,7 @@ def _dual_arm_spec():
     return tune.TuningSpec.read(DUAL_ARM_SPEC).document
 
 
+@pytest.mark.slow  # builds the dual arm: the full tier only
 @pytest.mark.parametrize('scenario', ('exp1_circle', 'exp2_disturbance', 'exp3_box'))
 @pytest.mark.parametrize('controller', ('absmc_no_ndo', 'smc_sign', 'super_twisting'))
 def test_the_dual_arm_holds_the_issue14_tuning_result(controller, scenario):
@@ -239,6 +242,7 @@ def test_the_dual_arm_holds_the_issue14_tuning_result(controller, scenario):
         assert sections['absmc_controller'][name] == value, f'{scenario}: {name}'
 
 
+@pytest.mark.slow  # builds the dual arm: the full tier only
 @pytest.mark.parametrize('controller', ('absmc', 'pid_rc'))
 def test_the_dual_arm_twin_holds_the_realistic_tuning_result(controller):
     # the realistic dual arm (docs/tuning/dual_arm_realistic.yaml): the best trial's factors
@@ -260,6 +264,7 @@ def test_the_dual_arm_twin_holds_the_realistic_tuning_result(controller):
             assert twin[section][name] == value, f'{section}.{name}'
 
 
+@pytest.mark.slow  # builds the dual arm: the full tier only
 def test_the_adrc_realistic_dual_arm_eval_holds_its_tuning_result():
     # ADRC's gains stay out of the scenario (as on the ideal dual arm): its eval spec's set
     root = ROOT / 'docs' / 'tuning'
@@ -274,6 +279,7 @@ def test_the_adrc_realistic_dual_arm_eval_holds_its_tuning_result():
         assert evaluation['set'][key] == value, key
 
 
+@pytest.mark.slow  # builds the dual arm: the full tier only
 @pytest.mark.parametrize('controller', ('absmc_no_ndo', 'smc_sign', 'super_twisting'))
 def test_the_dual_arm_twin_holds_the_issue14_realistic_tuning_result(controller):
     # issue 14's three nonlinear laws by the realistic dual arm's procedure (their own spec,
