@@ -242,14 +242,12 @@ def test_the_dual_arm_holds_the_issue14_tuning_result(controller, scenario):
         assert sections['absmc_controller'][name] == value, f'{scenario}: {name}'
 
 
-@pytest.mark.slow  # builds the dual arm: the full tier only
-@pytest.mark.parametrize('controller', ('absmc', 'pid_rc'))
-def test_the_dual_arm_twin_holds_the_realistic_tuning_result(controller):
-    # the realistic dual arm (docs/tuning/dual_arm_realistic.yaml): the best trial's factors
-    # resolved against exp1_circle's gains (best.frozen), frozen into exp1_circle_realistic
+def _twin_holds_the_tuning_result(spec_name, controller):
+    """The twin exp1_circle_realistic holds ``controller``'s best trial of the tuning spec
+    docs/tuning/<spec_name>.yaml (best.frozen, resolved against exp1_circle's gains)."""
     root = ROOT / 'docs' / 'tuning'
-    spec = tune.TuningSpec.read(root / 'dual_arm_realistic.yaml')
-    result = json.loads((root / 'dual_arm_realistic' / f'{controller}.json').read_text())
+    spec = tune.TuningSpec.read(root / f'{spec_name}.yaml')
+    result = json.loads((root / spec_name / f'{controller}.json').read_text())
     assert result['spec'] == spec.document
     assert len(result['trials']) == spec.trials
     best = min(result['trials'], key=lambda t: (t['cost'], t['number']))
@@ -262,6 +260,13 @@ def test_the_dual_arm_twin_holds_the_realistic_tuning_result(controller):
     for section, values in nested_overrides(flat, '').items():
         for name, value in values.items():
             assert twin[section][name] == value, f'{section}.{name}'
+
+
+@pytest.mark.slow  # builds the dual arm: the full tier only
+@pytest.mark.parametrize('controller', ('absmc', 'pid_rc'))
+def test_the_dual_arm_twin_holds_the_realistic_tuning_result(controller):
+    # the realistic dual arm (docs/tuning/dual_arm_realistic.yaml)
+    _twin_holds_the_tuning_result('dual_arm_realistic', controller)
 
 
 @pytest.mark.slow  # builds the dual arm: the full tier only
@@ -284,19 +289,4 @@ def test_the_adrc_realistic_dual_arm_eval_holds_its_tuning_result():
 def test_the_dual_arm_twin_holds_the_issue14_realistic_tuning_result(controller):
     # issue 14's three nonlinear laws by the realistic dual arm's procedure (their own spec,
     # docs/tuning/dual_arm_realistic_issue14.yaml), frozen into exp1_circle_realistic too
-    root = ROOT / 'docs' / 'tuning'
-    spec = tune.TuningSpec.read(root / 'dual_arm_realistic_issue14.yaml')
-    result = json.loads(
-        (root / 'dual_arm_realistic_issue14' / f'{controller}.json').read_text())
-    assert result['spec'] == spec.document
-    assert len(result['trials']) == spec.trials
-    best = min(result['trials'], key=lambda t: (t['cost'], t['number']))
-    assert result['best']['values'] == best['values']
-    assert result['best']['frozen'] == spec.frozen(controller, best['values'])
-    flat = {k: v for k, v in spec.common.items() if k.startswith(CONTROLLER_SECTIONS)}
-    flat.update(spec.controllers[controller]['set'])
-    flat.update(result['best']['frozen'])
-    twin = read_parameter_file(find_scenario('exp1_circle_realistic'))
-    for section, values in nested_overrides(flat, '').items():
-        for name, value in values.items():
-            assert twin[section][name] == value, f'{section}.{name}'
+    _twin_holds_the_tuning_result('dual_arm_realistic_issue14', controller)
