@@ -208,9 +208,9 @@ interrupted_in() {  # expected-code actual-code
   fi
 }
 
-# arm_sim waits for the observer and the controller (and the recorder, and the live view)
-# before sample 0.
-subscribers=$((2 + record + live))
+# arm_sim waits for the observer and the controller (and the recorder) before sample 0; not
+# for the live view, which reads /joint_states only while a client watches it.
+subscribers=$((2 + record))
 prepare_args=(--scenario "$scenario" --out "$out" --wait-for-subscribers "$subscribers")
 [ -n "$controller" ] && prepare_args+=(--controller "$controller")
 [ -n "$mode" ] && prepare_args+=(--mode "$mode")

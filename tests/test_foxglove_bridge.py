@@ -3,6 +3,8 @@
 scripts/run_experiment.sh --live starts the bridge with a short paper_sim; the client
 subscribes to /joint_states, decodes the CDR messages it receives (stamps advance, at most
 the bridge's rate) and reads a parameter; the recorded run still equals the offline runner.
+In one process, with a publisher of its own: the bridge reads a topic only while a client
+subscribes to its channel (its readers counted through the graph API).
 """
 
 import asyncio
@@ -11,12 +13,15 @@ from pathlib import Path
 import socket
 import struct
 import subprocess
+import threading
 import time
 
+from builtin_interfaces.msg import Time
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 import websockets
 import yaml
 
@@ -36,6 +41,8 @@ RUN = ROOT / 'scripts' / 'run_experiment.sh'
 SUBPROTOCOLS = ['foxglove.websocket.v1', 'foxglove.sdk.v1']
 MESSAGE_DATA = 0x01  # binary opcode: subscription id u32, log time u64, payload
 GET_PARAMETERS = {'op': 'getParameters', 'id': 'p', 'parameterNames': ['/arm_sim.sample_period']}
+READERS = '_foxglove_bridge_readers'  # the bridge's reader node (never spun)
+TOPIC = '/bridge_test/joints'
 EXPECTED = {'/clock', '/joint_states', '/motor_voltage_controller/commands',
             '/disturbances/estimate', '/reference'}
 
@@ -149,6 +156,109 @@ def test_a_foxglove_client_sees_the_lockstep_run_which_is_unchanged(tmp_path, la
     assert freshness['fresh'] == freshness['samples'] == 7999, freshness
     assert 'advertising /joint_states' in (out / 'logs' / f'{log}.log').read_text()
     assert not (out / 'logs' / 'foxglove_bridge.log').exists()
+
+
+def _bridge_readers(node, topic):
+    return [info for info in node.get_subscriptions_info_by_topic(topic)
+            if info.node_name == READERS]
+
+
+def _until(condition, what, timeout=30.0):
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, what
+        time.sleep(0.02)
+
+
+async def _next_channel(connection, topic):
+    while True:
+        message = await asyncio.wait_for(connection.recv(), 30)
+        if isinstance(message, str) and json.loads(message)['op'] == 'advertise':
+            for channel in json.loads(message)['channels']:
+                if channel['topic'] == topic:
+                    return channel
+
+
+async def _data(connection, count):
+    received = []
+    while len(received) < count:
+        message = await asyncio.wait_for(connection.recv(), 30)
+        if isinstance(message, bytes):
+            received.append(message)
+    return received
+
+
+def test_a_topic_is_read_only_while_a_client_subscribes():
+    """Readers follow the clients' subscriptions (the graph API counts them); data flows."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+
+    from absmc_bringup.foxglove_bridge import FoxgloveBridgeNode
+    from graph_helpers import in_process_domain
+
+    context = rclpy.Context()
+    rclpy.init(args=['--ros-args', '-p', 'port:=0', '-p', 'discovery_period:=0.1', '-p',
+                     'parameter_period:=0.0'], context=context, domain_id=in_process_domain())
+    stop, spinner, nodes = threading.Event(), None, []
+    try:
+        bridge = FoxgloveBridgeNode(context=context)
+        talker = rclpy.create_node('talker', context=context)
+        publisher = talker.create_publisher(JointState, TOPIC, 10)
+        sent = [0]
+
+        def publish():
+            sent[0] += 1
+            publisher.publish(JointState(header=Header(stamp=Time(nanosec=sent[0])),
+                                         name=['joint_1'], position=[0.1 * sent[0]]))
+
+        talker.create_timer(0.002, publish)
+        nodes = [bridge, talker]
+        executor = EventsExecutor(context=context)
+        for node in nodes:
+            executor.add_node(node)
+
+        def spin():
+            while not stop.is_set():
+                executor.spin_once(timeout_sec=0.05)
+
+        spinner = threading.Thread(target=spin)
+        spinner.start()
+
+        async def client():
+            url = f'ws://127.0.0.1:{bridge.port}'
+            async with websockets.connect(url, subprotocols=SUBPROTOCOLS) as connection:
+                channel = await _next_channel(connection, TOPIC)
+                # advertised, yet nobody watches: no reader (the channel was made first)
+                await asyncio.sleep(0.3)
+                assert _bridge_readers(talker, TOPIC) == []
+                assert TOPIC in bridge.forwarded
+                await connection.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                    {'id': 3, 'channelId': channel['id']}]}))
+                received = await _data(connection, 10)
+                assert len(_bridge_readers(talker, TOPIC)) == 1
+                stamps = [deserialize_message(data[13:], JointState).header.stamp.nanosec
+                          for data in received]
+                assert np.all(np.diff(stamps) > 0), stamps
+                await connection.send(json.dumps({'op': 'unsubscribe',
+                                                  'subscriptionIds': [3]}))
+                await asyncio.to_thread(_until, lambda: not _bridge_readers(talker, TOPIC),
+                                        'the reader outlived the unsubscription')
+                # again, then a disconnection without unsubscribing
+                await connection.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                    {'id': 4, 'channelId': channel['id']}]}))
+                await _data(connection, 1)
+                assert len(_bridge_readers(talker, TOPIC)) == 1
+            _until(lambda: not _bridge_readers(talker, TOPIC),
+                   'the reader outlived the client')
+
+        asyncio.run(client())
+    finally:
+        stop.set()
+        if spinner is not None:
+            spinner.join()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
 
 
 def test_topic_rates_and_throttle():

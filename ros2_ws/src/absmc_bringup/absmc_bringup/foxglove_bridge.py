@@ -14,13 +14,16 @@ then open ws://127.0.0.1:8765 in the Foxglove app (layout: docs/foxglove_layout.
 
 Every topic with a publisher is advertised as a channel (found by a poll every
 ``discovery_period``), with its ros2msg schema and message encoding cdr; the bytes are
-forwarded as received, never deserialised. Decimation without a Python call per message: each
-topic is read through a best-effort subscription of depth 1 on a node that no executor spins,
-and a steady timer takes the newest message of each topic that is due (at most ``max_rate``
-Hz, or the topic's entry in ``topic_rates``) and has a subscribed client. So the 1 kHz loop
-pays one more best-effort delivery per message, and this process a few hundred takes per
-second, whatever the loop's rate. The log time of a forwarded message is the wall time it was
-taken; docs/foxglove_layout.json plots over it (receive time).
+forwarded as received, never deserialised. A topic is read only while a client subscribes
+to its channel: the first subscription creates a best-effort reader of depth 1 on a node that
+no executor spins, the last unsubscription (or disconnection) destroys it, so a channel
+nobody watches costs the publishers and this process nothing. Decimation without a Python
+call per message: a steady timer takes the newest message of each read topic that is due (at
+most ``max_rate`` Hz, or the topic's entry in ``topic_rates``); the messages in between are
+overwritten in the reader's one-deep history, never copied to Python. So the 1 kHz loop pays
+one more best-effort delivery per message of a watched topic, and this process a few hundred
+takes per second, whatever the loop's rate. The log time of a forwarded message is the wall
+time it was taken; docs/foxglove_layout.json plots over it (receive time).
 
 Seen with foxglove-sdk 0.30.3 on a loaded machine: a subscription that a client sends within
 moments of a channel's advertisement can reach the server before the channel does ("attempted
@@ -32,6 +35,7 @@ their parameter services every ``parameter_period`` and served as ``/node.name``
 read-only here (a set request is answered with the current values).
 """
 
+import threading
 import time
 
 import foxglove
@@ -74,19 +78,50 @@ READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 
 
 class _Forwarded:
-    __slots__ = ('channel', 'subscription', 'throttle')
+    __slots__ = ('channel', 'message_class', 'subscription', 'throttle')
 
-    def __init__(self, channel, subscription, throttle):
+    def __init__(self, channel, message_class, throttle):
         self.channel = channel
-        self.subscription = subscription
+        self.message_class = message_class
+        self.subscription = None  # while no client subscribes to the channel
         self.throttle = throttle
 
 
 class _Listener(foxglove.websocket.ServerListener):
-    """The server's callbacks (its own thread): parameters from the bridge's cache."""
+    """The server's callbacks (its own thread): subscriptions, parameters from a cache.
+
+    Which clients subscribe to which topic is kept here, under a lock; the bridge's poll
+    (the executor's thread) creates and destroys the readers to match (rclpy entities are
+    made in the thread that uses them).
+    """
 
     def __init__(self, bridge):
         self.bridge = bridge
+        self.lock = threading.Lock()
+        self.watchers = {}  # topic -> ids of the clients subscribed to its channel
+        self.changed = False
+
+    def on_subscribe(self, client, channel):
+        with self.lock:
+            self.watchers.setdefault(channel.topic, set()).add(client.id)
+            self.changed = True
+
+    def on_unsubscribe(self, client, channel):
+        with self.lock:
+            clients = self.watchers.get(channel.topic, set())
+            clients.discard(client.id)
+            if not clients:
+                self.watchers.pop(channel.topic, None)
+            self.changed = True
+
+    def watched(self):
+        """The topics with a subscribed client, or None when nothing changed since the last
+        call."""
+        with self.lock:
+            if not self.changed:
+                return None
+            self.changed = False
+            return set(self.watchers)
 
     def on_get_parameters(self, client, param_names, request_id=None):
         cache = dict(self.bridge.parameters)
@@ -104,7 +139,8 @@ class FoxgloveBridgeNode(Node):
     Attributes
     ----------
     forwarded : dict
-        Topic -> what forwards it (channel, subscription, throttle).
+        Topic -> what forwards it (channel, message class, subscription or None while no
+        client subscribes to the channel, throttle).
     parameters : dict
         '/node.parameter' -> value, as last read.
     port : int
@@ -125,11 +161,12 @@ class FoxgloveBridgeNode(Node):
         self._readers = rclpy.create_node(f'_{NODE_NAME}_readers', context=self.context,
                                           start_parameter_services=False)
         self._sdk_context = foxglove.Context()
+        self._listener = _Listener(self)
         capabilities = [Capability.Parameters] if values['parameter_period'] > 0 else []
         try:
             self.server = foxglove.start_server(
                 name='absmc', host=values['host'], port=values['port'],
-                capabilities=capabilities, server_listener=_Listener(self),
+                capabilities=capabilities, server_listener=self._listener,
                 supported_encodings=[MESSAGE_ENCODING], context=self._sdk_context)
         except Exception as error:  # the SDK raises its own types (address in use, ...)
             self._readers.destroy_node()
@@ -168,11 +205,10 @@ class FoxgloveBridgeNode(Node):
                 topic, schema=foxglove.Schema(name=name, encoding=SCHEMA_ENCODING,
                                               data=schema),
                 message_encoding=MESSAGE_ENCODING, context=self._sdk_context)
-            subscription = self._readers.create_subscription(
-                message_class, topic, lambda _: None, READER_QOS, raw=True)
             self.forwarded[topic] = _Forwarded(
-                channel, subscription, Throttle(self.rates.get(topic, self.default_rate)))
+                channel, message_class, Throttle(self.rates.get(topic, self.default_rate)))
             self.get_logger().info(f'advertising {topic} ({types[0]})')
+        self._follow_clients()
 
     def _foreign_publisher(self, topic):
         # This node's own /rosout and /parameter_events are the graph's too; what it
@@ -180,12 +216,32 @@ class FoxgloveBridgeNode(Node):
         return any(info.node_name != NODE_NAME
                    for info in self.get_publishers_info_by_topic(topic))
 
+    def _follow_clients(self):
+        """A reader for each topic with a subscribed client, none for the others."""
+        watched = self._listener.watched()
+        if watched is None:
+            return
+        for topic, forwarded in self.forwarded.items():
+            if topic in watched and forwarded.subscription is None:
+                forwarded.subscription = self._readers.create_subscription(
+                    forwarded.message_class, topic, lambda _: None, READER_QOS, raw=True)
+                self.get_logger().info(f'reading {topic} (a client subscribed)')
+            elif topic not in watched and forwarded.subscription is not None:
+                self._readers.destroy_subscription(forwarded.subscription)
+                forwarded.subscription = None
+                self.get_logger().info(f'no longer reading {topic} (no client subscribed)')
+        if not watched <= set(self.forwarded):
+            # subscribed between the channel's creation and its entry here: next poll
+            with self._listener.lock:
+                self._listener.changed = True
+
     def _poll(self):
+        self._follow_clients()
         now = time.monotonic_ns()
         for forwarded in self.forwarded.values():
-            if not forwarded.throttle.due(now) or not forwarded.channel.has_sinks():
-                continue
             subscription = forwarded.subscription
+            if subscription is None or not forwarded.throttle.due(now):
+                continue
             with subscription.handle:
                 taken = subscription.handle.take_message(subscription.msg_type, True)
             if taken is not None:
