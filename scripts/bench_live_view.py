@@ -14,7 +14,14 @@ machine's noise), and the offline runner's real-time factor on the same scenario
 ceiling), dated, with the load average.
 
     python scripts/bench_live_view.py [--scenario paper_sim] [--duration 5] [--pairs 4]
-        [--mode lockstep|realtime] [--layout processes|container] [--no-record] [--out DIR]
+        [--mode lockstep|realtime] [--layout processes|container] [--no-record]
+        [--topics /joint_states,/reference,...] [--out DIR]
+
+``--topics``: the client subscribes to those channels only (a typical plot) instead of all;
+the bridge reads only the topics a client subscribes to. The run does not wait for the
+bridge, so the table gives the share of each live run's wall time during which the client
+received data, the client's own CPU time (it runs in this process, on the same cores; not in
+the runs' CPU time) and the load average around each pair.
 
 Where the graph has a recorder (or a container) on this host, ``--live`` composes the bridge
 into that process (scripts/run_experiment.sh); with ``--no-record`` in the processes layout
@@ -24,6 +31,7 @@ it is a process of its own.
 import argparse
 import asyncio
 import json
+import math
 import os
 from pathlib import Path
 import re
@@ -40,7 +48,8 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN = ROOT / 'scripts' / 'run_experiment.sh'
-COMPLETE = re.compile(r'run complete: (\d+) samples, ([\d.]+) s simulated in ([\d.]+) s wall')
+COMPLETE = re.compile(r'\[([\d.]+)\] \[arm_sim\]: run complete: (\d+) samples, ([\d.]+) s '
+                      r'simulated in ([\d.]+) s wall')
 LABELS = {'rtf': 'real-time factor', 'in_time': 'commands in time', 'fresh': 'fresh commands'}
 # Lockstep, processes layout: the plant's first wait for the readers' acknowledgements can
 # time out (Fast DDS's heartbeat period, 3 s by default, is longer than its 2 s); the stall is
@@ -57,9 +66,19 @@ def free_port():
         return probe.getsockname()[1]
 
 
-async def _client(port, stop, counts):
-    """Subscribe to every advertised channel and count the messages, until ``stop``."""
+async def _client(port, stop, counts, topics=None):
+    """Subscribe to every advertised channel (or those of ``topics``) and count the messages,
+    until ``stop``; ``counts`` gets the wall time of the first message and the client's CPU
+    time (its thread's)."""
     import websockets
+    started = time.thread_time()
+    try:
+        await _receive(websockets, port, stop, counts, topics)
+    finally:
+        counts['cpu'] = time.thread_time() - started
+
+
+async def _receive(websockets, port, stop, counts, topics):
     while not stop.is_set():
         try:
             connection = await websockets.connect(f'ws://127.0.0.1:{port}',
@@ -80,13 +99,17 @@ async def _client(port, stop, counts):
                 return
             if isinstance(message, bytes):
                 counts['messages'] += 1
+                counts.setdefault('first', time.time())
                 continue
             message = json.loads(message)
             if message.get('op') != 'advertise':
                 continue
             # as an app connecting to a running graph: subscribe once the channel is known
             await asyncio.sleep(0.2)
-            fresh = [c['id'] for c in message['channels'] if c['id'] not in subscribed]
+            fresh = [c['id'] for c in message['channels'] if c['id'] not in subscribed
+                     and (topics is None or c['topic'] in topics)]
+            if not fresh:
+                continue
             subscribed.update(fresh)
             counts['channels'] = len(subscribed)
             await connection.send(json.dumps({'op': 'subscribe', 'subscriptions': [
@@ -117,8 +140,8 @@ def run(scenario, out, live, options):
         environment['RUN_EXPERIMENT_LIVE_PORT'] = str(port)
         command.append('--live')
         counts = {'messages': 0, 'channels': 0}
-        thread = threading.Thread(target=lambda: asyncio.run(_client(port, stop, counts)),
-                                  daemon=True)
+        thread = threading.Thread(target=lambda: asyncio.run(
+            _client(port, stop, counts, options.topics)), daemon=True)
         thread.start()
     cpu = _children_cpu_s()
     result = subprocess.run(command, env=environment, capture_output=True, text=True)
@@ -138,8 +161,12 @@ def run(scenario, out, live, options):
         freshness = json.loads((out / 'metrics.json').read_text())['command_freshness']
         fresh = freshness['fresh'] / freshness['samples']
     stall = STALL.search(text)
-    wall = float(found.group(3)) - (float(stall.group(1)) if stall else 0.0)
-    figures = {'rtf': float(found.group(2)) / wall, 'stalled': stall is not None,
+    end, wall = float(found.group(1)), float(found.group(4))
+    if counts is not None:
+        # the run does not wait for the bridge: the share of its wall time the client got data
+        counts['watched'] = min(1.0, max(0.0, (end - counts.get('first', end)) / wall))
+    wall -= float(stall.group(1)) if stall else 0.0
+    figures = {'rtf': float(found.group(3)) / wall, 'stalled': stall is not None,
                'in_time': float(in_time.group(1)) if in_time else None, 'fresh': fresh}
     return figures, counts, cpu
 
@@ -166,6 +193,9 @@ def main(argv=None):
     parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
     parser.add_argument('--layout', choices=('processes', 'container'), default='processes')
     parser.add_argument('--no-record', dest='record', action='store_false')
+    parser.add_argument('--topics', type=lambda text: set(text.split(',')), default=None,
+                        help='comma-separated topics the client subscribes to (default: '
+                        'every channel)')
     parser.add_argument('--out', default=str(ROOT / 'results' / 'bench_live_view'))
     args = parser.parse_args(argv)
     from absmc_experiment.scenario import find_scenario
@@ -191,19 +221,22 @@ def main(argv=None):
                 shutil.rmtree(run_out)
             factors[kind] = run(scenario, run_out, live, args)
             loads.append(os.getloadavg()[0])
+        factors['load'] = f'{min(loads[-3:]):.1f}-{max(loads[-3:]):.1f}'
         pairs.append(factors)
     ceiling = offline_factor(scenario)
     figure = 'rtf' if args.mode == 'lockstep' else 'in_time'
     name = {'rtf': 'RTF', 'in_time': 'in time'}[figure]
     columns = [figure] + (['fresh'] if args.record else [])
     print(f'Live view cost, {args.scenario} shortened to {args.duration:g} s, {args.mode}, '
-          f'layout {args.layout}, {"recorded" if args.record else "--no-record"}, {started} '
+          f'layout {args.layout}, {"recorded" if args.record else "--no-record"}, client on '
+          f'{",".join(sorted(args.topics)) if args.topics else "every channel"}, {started} '
           f'(load average {min(loads):.1f} to {max(loads):.1f} on {os.cpu_count()} CPUs)\n')
     header = ['pair', f'{name} without', f'{name} with --live + client', 'ratio']
     if args.record:
         header += ['fresh without', 'fresh with']
     header += ['RTF without', 'RTF with'] if figure != 'rtf' else []
-    header += ['CPU s without', 'CPU s with', 'client messages (channels)']
+    header += ['CPU s without', 'CPU s with', 'client messages (channels)', 'client CPU s',
+               'share of the run watched', 'load average']
     print('| ' + ' | '.join(header) + ' |')
     print('|' + '---|' * len(header))
     for index, pair in enumerate(pairs):
@@ -215,7 +248,9 @@ def main(argv=None):
         if figure != 'rtf':
             cells += [f'{plain[0]["rtf"]:.3f}', f'{live[0]["rtf"]:.3f}']
         cells += [f'{plain[2]:.1f}', f'{live[2]:.1f}',
-                  f'{live[1]["messages"]} ({live[1]["channels"]})']
+                  f'{live[1]["messages"]} ({live[1]["channels"]})',
+                  f'{live[1].get("cpu", math.nan):.1f}',
+                  f'{live[1]["watched"]:.2f}', pair['load']]
         print('| ' + ' | '.join(cells) + ' |')
     summary = []
     for column in dict.fromkeys(columns + ['rtf']):
