@@ -86,6 +86,12 @@ def test_a_short_run_through_the_graph_records_every_sample_and_equals_offline(t
     np.testing.assert_allclose(trace.position, reference.position, rtol=0, atol=1e-9)
     np.testing.assert_allclose(trace.command, reference.command, rtol=0, atol=1e-9)
     assert json.loads((out / 'metrics.json').read_text())['source'] == 'bag'
+    # The plant waited for the readers' acknowledgements every 25 samples from sample 100
+    # on, and none of the waits timed out (they did at sample 24, 2026-12-17, in every run
+    # of this layout: no heartbeat before a writer's history is full).
+    plant_log = (out / 'logs' / 'arm_sim.log').read_text()
+    assert 'did not acknowledge' not in plant_log, plant_log
+    assert '; 76 waits for the readers to acknowledge' in plant_log, plant_log
 
 
 @pytest.fixture(scope='module')

@@ -165,14 +165,18 @@ def test_echo_once_decodes_a_joint_state(graph):
 
 
 def test_hz_matches_the_plant_rate_within_2_percent(graph):
-    window = 1000
+    # Both rates come from receipt times taken in Python callbacks, each end of a span late
+    # by a scheduling delay (tens of ms on a loaded 2-core machine): over 5000 samples (15 s
+    # at 340 Hz) that is well under the 2 %; over 1000 it was not (2026-12-17: 359.9 Hz
+    # against 343.0 once, while the plant's rate moved between 312 and 360 Hz).
+    window = 5000
     process = subprocess.Popen(
         [sys.executable, str(FALLBACK), 'topic', 'hz', '/joint_states', '--window',
          str(window)], env=ENVIRONMENT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         text=True, bufsize=1)
     reports = []
     try:
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 240
         while len(reports) < 3:
             assert time.monotonic() < deadline, reports
             rate_line = process.stdout.readline()

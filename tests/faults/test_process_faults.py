@@ -248,3 +248,5 @@ def test_a_lockstep_recorder_frozen_for_a_second_loses_no_sample(tmp_path):
     metrics = json.loads((out / 'metrics.json').read_text())
     assert metrics['samples_lost'] == 0 and metrics['samples'] == 4000, metrics['samples']
     assert metrics['validity']['ok'] is True, metrics['validity']
+    # waited it out: no wait timed out (which would have stopped the waiting)
+    assert 'did not acknowledge' not in (out / 'logs' / 'arm_sim.log').read_text()

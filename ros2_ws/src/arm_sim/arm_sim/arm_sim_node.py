@@ -54,7 +54,12 @@ TOPIC_LOOP_STATISTICS = '/arm_sim/loop_statistics'
 # A recorder starved of CPU then slows the run instead of losing samples once the writers'
 # 100-sample history moved past them (the fault suite's fault-free baseline, 2026-12-17:
 # 20 samples of every topic lost at a real-time factor of 0.29).
+# The first wait is at sample GRAPH_QOS.depth: Fast DDS puts a heartbeat on every sample only
+# once a writer's KEEP_LAST history is full (StatefulWriter::send_heartbeat_piggyback_nts_);
+# before that only its periodic one (3 s, longer than ACK_TIMEOUT_S) asks the readers to
+# acknowledge, and an earlier wait timed out. No sample is overwritten before that anyway.
 ACK_EVERY = 25
+ACK_FROM = GRAPH_QOS.depth
 ACK_TIMEOUT_S = 2.0
 LOOP_STATISTICS_LABELS = (
     'samples', 'mean_rate_hz', 'periods_missed', 'command_in_time_ratio', 'latency_p50_s',
@@ -122,6 +127,8 @@ class ArmSimNode(Node):
         self._paced = ((self._clock_pub, self._joint_pub, self._motor_pub, self._truth_pub)
                        + (self._true_pubs or ()) if self.mode == 'lockstep' else ())
         self._ack_timeout = Duration(seconds=ACK_TIMEOUT_S)
+        self._ack_waits = 0
+        self._ack_wait_ns = 0
         self._stats_period_steps = max(1, int(values['statistics_period'] * 1e9
                                               / self.period_ns))
         # Dual arm: each end effector's pose in its arm's base frame and each wrist's wrench
@@ -288,13 +295,16 @@ class ArmSimNode(Node):
                 f'in {wall:.3f} s wall (real-time factor {simulated / wall:.3f}), '
                 f'{self.rejected_commands} commands rejected, '
                 f'{status["limited_commands"]:.0f} limited, {self.stray_commands} stray, '
-                f'{status["out_of_range_samples"]:.0f} samples out of the physical range')
+                f'{status["out_of_range_samples"]:.0f} samples out of the physical range'
+                + (f'; {self._ack_waits} waits for the readers to acknowledge, '
+                   f'{self._ack_wait_ns * 1e-9:.3f} s' if self._ack_waits else ''))
             if not self.finished.done():
                 self.finished.set_result(0)
             return False
         if self.plant.step_index % self._stats_period_steps == 0:
             self._publish_status(self.plant_status())
-        if self._paced and self.plant.step_index % ACK_EVERY == 0:
+        step = self.plant.step_index
+        if self._paced and step >= ACK_FROM and step % ACK_EVERY == 0:
             self._wait_for_readers()
         self._publish_sample()
         return True
@@ -306,6 +316,8 @@ class ArmSimNode(Node):
         expiring yet) is waited for no more: the run goes on, and what that reader missed
         shows in its own results (a bag's lost samples are reported).
         """
+        self._ack_waits += 1
+        start_ns = time.monotonic_ns()
         for publisher in self._paced:
             if not publisher.wait_for_all_acked(self._ack_timeout):
                 self.get_logger().warning(
@@ -313,7 +325,8 @@ class ArmSimNode(Node):
                     f'{self.plant.step_index - 1} within {ACK_TIMEOUT_S} s: no longer '
                     'waiting for the readers (what it misses is its own loss)')
                 self._paced = ()
-                return
+                break
+        self._ack_wait_ns += time.monotonic_ns() - start_ns
 
     def _report_drive(self, drive):
         """Log (throttled) the commands the drive limited and the samples out of range."""
