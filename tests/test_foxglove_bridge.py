@@ -142,9 +142,9 @@ def test_a_foxglove_client_sees_the_lockstep_run_which_is_unchanged(tmp_path, la
         stamps.append(message.header.stamp.sec * 10**9 + message.header.stamp.nanosec)
         log_times.append(log_time)
     assert np.all(np.diff(stamps) > 0), stamps
-    # decimated: at most max_rate (100 Hz) on the wall clock, a few ms of jitter allowed
+    # decimated: at most max_rate (50 Hz by default) on the wall clock, some jitter allowed
     span_s = (log_times[-1] - log_times[0]) * 1e-9
-    assert (len(log_times) - 1) / span_s <= 110.0, (len(log_times), span_s)
+    assert (len(log_times) - 1) / span_s <= 55.0, (len(log_times), span_s)
 
     # the run itself: as without the bridge, sample for sample and every command fresh
     trace = read_trace(out / 'bag')

@@ -7,7 +7,7 @@ a client that offers only the older name ``foxglove.websocket.v1`` is refused (H
 Usage::
 
     ros2 run absmc_bringup foxglove_bridge [--ros-args -p host:=127.0.0.1 -p port:=8765 \\
-        -p max_rate:=100.0 -p topic_rates:="[/clock=10.0]"]
+        -p max_rate:=50.0 -p topic_rates:="[/clock=10.0]"]
 
 then open ws://127.0.0.1:8765 in the Foxglove app (layout: docs/foxglove_layout.json), or
 `scripts/run_experiment.sh SCENARIO --live`, which starts it with the graph.
@@ -61,10 +61,12 @@ PARAMETERS = [
           'interface; the protocol has no authentication)'),
     Param('port', 8765, 'TCP port of the WebSocket server (0: any free port, logged)',
           low=0, high=65535),
-    Param('max_rate', 100.0, 'highest rate at which a topic is forwarded to the clients '
+    # 50 Hz: a point every 20 ms of a plot, enough for the loop's transients and tracking,
+    # at half the forwarding cost of 100 Hz (docs/live_view.md); the bag keeps every sample.
+    Param('max_rate', 50.0, 'highest rate at which a topic is forwarded to the clients '
           '(wall clock)', 'Hz', low=0.1, high=100000.0),
-    Param('topic_rates', [], 'per-topic rates instead of max_rate, as /TOPIC=HZ entries',
-          kind='string_array'),
+    Param('topic_rates', ['/clock=10.0'], 'per-topic rates instead of max_rate, as '
+          '/TOPIC=HZ entries (a list given replaces this default)', kind='string_array'),
     Param('discovery_period', 0.5, 'period of the poll for new topics (steady clock)', 's',
           low=0.01, high=60.0),
     Param('parameter_period', 5.0, "period at which the nodes' parameters are read for the "
@@ -156,6 +158,7 @@ class FoxgloveBridgeNode(Node):
         self.parameters = {}
         self._skipped = set()
         self._parameter_clients = {}
+        self._parameters_asked = set()
         self._parameter_period = values['parameter_period']
         # Never spun: its subscriptions are only taken from, by the poll timer.
         self._readers = rclpy.create_node(f'_{NODE_NAME}_readers', context=self.context,
@@ -176,7 +179,11 @@ class FoxgloveBridgeNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(values['discovery_period'], self._discover, clock=steady)
         fastest = max([self.default_rate] + list(self.rates.values()))
-        self.create_timer(1.0 / fastest, self._poll, clock=steady)
+        # Runs only while a topic is read (a client subscribed); the discovery timer
+        # notices the first subscription (within discovery_period).
+        self._poll_timer = self.create_timer(1.0 / fastest, self._poll, clock=steady)
+        self._poll_timer.cancel()
+        ros2msg_schema('std_msgs/msg/Header')  # the type store's load (0.3 s), not mid-run
         if values['parameter_period'] > 0:
             self.create_timer(values['parameter_period'], self._read_parameters, clock=steady)
         self.get_logger().info(
@@ -230,6 +237,11 @@ class FoxgloveBridgeNode(Node):
                 self._readers.destroy_subscription(forwarded.subscription)
                 forwarded.subscription = None
                 self.get_logger().info(f'no longer reading {topic} (no client subscribed)')
+        if any(forwarded.subscription is not None for forwarded in self.forwarded.values()):
+            if self._poll_timer.is_canceled():
+                self._poll_timer.reset()
+        elif not self._poll_timer.is_canceled():
+            self._poll_timer.cancel()
         if not watched <= set(self.forwarded):
             # subscribed between the channel's creation and its entry here: next poll
             with self._listener.lock:
@@ -254,19 +266,17 @@ class FoxgloveBridgeNode(Node):
             full = namespace.rstrip('/') + '/' + name
             if name.startswith('_') or full in own:
                 continue
-            if new_only and full in self._parameter_clients:
+            if new_only and full in self._parameters_asked:
                 continue
             if full not in self._parameter_clients:
+                # made once: each client is four DDS endpoints announced to every process
                 self._parameter_clients[full] = (
                     self.create_client(ListParameters, f'{full}/list_parameters'),
                     self.create_client(GetParameters, f'{full}/get_parameters'))
             lister, getter = self._parameter_clients[full]
             if not lister.service_is_ready() or not getter.service_is_ready():
-                if new_only:  # not ready yet: tried again at the next discovery
-                    self.destroy_client(lister)
-                    self.destroy_client(getter)
-                    del self._parameter_clients[full]
-                continue
+                continue  # not matched yet: tried again at the next discovery
+            self._parameters_asked.add(full)
             lister.call_async(ListParameters.Request()).add_done_callback(
                 lambda future, node=full, getter=getter: self._got_names(node, getter, future))
 
