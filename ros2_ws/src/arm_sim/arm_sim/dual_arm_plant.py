@@ -85,22 +85,27 @@ M + A (PyBullet does not know the armature, which is 17 times the link inertia a
 7), which is why the weld is solved here. The weld never breaks: it has no force limit.
 
 Friction (``friction``, arm_sim.friction: Coulomb + Stribeck with stiction) on coupled
-joints, at every physics step and at each sample (:meth:`DualArmPlant._stick_slip`): every
-joint at rest (velocity exactly 0) is first taken as stuck, a constraint row q''_j = 0
-beside the weld's rows, solved with the rest of the closed-chain dynamics as above; the row's
-multiplier is the friction torque that holds the joint. Joints whose holding torque exceeds
-their breakaway are released (friction sign(holding torque)*Fs on them) and the system is
-solved again, until every stuck joint is held within breakaway: the moving joints'
-accelerations follow from the constrained dynamics with the stuck ones locked. Moving joints
-get -sign(v)*level(|v|). After a physics step a stuck joint is reset to exactly its
-position and zero velocity (PyBullet's step leaves round-off), and a moving joint whose
-half-step velocity changed sign is stopped there (velocity 0), to be stuck or reversed by
-the next step's solve (the crossing resolved to one physics step).
+joints, at every physics step and at each sample (:meth:`DualArmPlant._stick_slip`), is
+solved at the velocity the step ends with, w+ = w + h*q'' (time-stepping friction, as
+multibody engines do): each joint's friction torque f_j, |f_j| <= F_j (the breakaway torque
+Fs for a joint at rest, level(|v|) for a moving one), opposes w+_j and holds it at 0 where
+it can: f_j = -F_j*sign(w+_j) where w+_j != 0, |f_j| <= F_j where w+_j = 0 (a bounded
+complementarity problem, the optimality conditions of a small convex quadratic programme
+solved exactly by an active-set method). A joint at rest stays stuck until the holding
+torque would exceed Fs; a moving joint whose velocity would change sign within the step is
+stopped in it, by a friction torque at that joint within its bound, and is then stuck or
+breaks away in the next step. Every friction torque is a torque of the physics step, at
+its own joint, with the box weld's rows kept, so the wrist sensors read the forces that
+change the load's momentum. After a physics step the stuck joints are reset to exactly
+their position and the held ones to zero velocity: round-off, the step brought them there.
+(Until 2026-12-17 a velocity crossing zero was stopped after the step by resetting the
+joint's velocity: an impulse no force of the step carried, which broke the weld's velocity
+constraint; docs/robot.md.)
 
 Modules: the inertia-change parser is :mod:`arm_sim.inertia_changes`, the box's model, URDF
 and weld record :mod:`arm_sim.payload`, the rigid-body queries (M, h, flange poses) and the
 nominal motor model :mod:`arm_sim.rigid_body`, the frame and quaternion helpers
-:mod:`absmc_common.spatial`. This module keeps the plant alone, still over 500 lines (about 810
+:mod:`absmc_common.spatial`. This module keeps the plant alone, still over 500 lines (about 910
 of them the class): its methods (armature, weld, stiction, inertia switching, sensors) all
 act on one PyBullet state and share one closed-chain solve per step, so splitting the class
 would spread one state and one solve over several modules.
@@ -135,6 +140,17 @@ JOINT_NAMES = robot_model.JOINT_NAMES
 SIDES = robot_model.SIDES
 WELD_FREQUENCY = 200.0          # rad/s: Baumgarte stabilisation of the weld, critically damped
 JACOBIAN_STEP = 1e-4            # s: difference of J along q' for the bias J'*q'
+# Friction solve (DualArmPlant._friction_torques): singular values of P's blocks below this
+# share of the largest are the weld's dependence, not stiffness (on exp3_box_realistic the
+# genuine ones of the locked rows reach down to 1e-10, the dependent ones are below 1e-13,
+# the round-off of J; numpy's default, eps*rows, kept those and amplified round-off up to
+# 1e8 N); a gradient below FRICTION_TOLERANCE*(1 + |c|) (rad/s²) counts as 0, a step below
+# FRICTION_STEP_FLOOR*(1 + F) (N·m) as none; the iterations are capped (never reached in
+# the shipped scenarios; counted in unresolved_friction_solves).
+DEPENDENT_ROWS_RCOND = 1e-11
+FRICTION_TOLERANCE = 1e-9
+FRICTION_STEP_FLOOR = 1e-12
+FRICTION_ITERATIONS = 200
 
 
 # --- the plant ---------------------------------------------------------------------------
@@ -221,6 +237,8 @@ class DualArmPlant(Closing, Plant):
         self._needs_model = bool(np.any(self.armature > 0.0)) or disturbances.has('d2')
         self.friction = friction if friction is not None and friction.enabled else None
         self._stuck = np.zeros(n, dtype=bool)
+        self._stopping = np.zeros(n, dtype=bool)
+        self.unresolved_friction_solves = 0
         self._direction = np.zeros(n)
         if self.friction is not None:
             self._needs_model = True
@@ -568,7 +586,7 @@ class DualArmPlant(Closing, Plant):
         matrix = mass + self._implicit_matrix
         force = drive - self._friction * (w + 0.5 * self._h * d2) - bias
         if self.friction is not None:
-            acceleration, weld = self._stick_slip(matrix, force, d2, q, w, w)
+            acceleration, weld = self._stick_slip(matrix, force, d2, q, w, w, stop=True)
         else:
             acceleration = np.linalg.solve(matrix, force) + d2
             acceleration, weld = self._constrain(matrix, acceleration, q, w)
@@ -591,20 +609,24 @@ class DualArmPlant(Closing, Plant):
         bias = self._rigid.bias(key, q, w)
         matrix = mass + self._armature_matrix
         if self.friction is not None:
-            acceleration, weld = self._stick_slip(matrix, tau - bias, d2, q, w, v)
+            acceleration, weld = self._stick_slip(matrix, tau - bias, d2, q, w, v, stop=True)
         else:
             acceleration = np.linalg.solve(matrix, tau - bias) + d2
             acceleration, weld = self._constrain(matrix, acceleration, q, w)
         return self._pybullet_torque(mass, bias, acceleration, weld), weld
 
-    def _stick_slip(self, matrix, force, d2, q, w, v):
-        """Accelerations with stick/slip friction: stuck joints held by constraint rows.
+    def _stick_slip(self, matrix, force, d2, q, w, v, stop=False):
+        """Accelerations with stick/slip friction, solved at the velocity of the step's end.
 
-        Every joint at rest (v exactly 0) is first taken as stuck (q''_j = 0, a constraint
-        row beside the box weld's); the constraint's reaction on it is the friction torque
-        that holds it. A joint whose reaction exceeds its breakaway torque breaks away
-        (friction then sign(reaction)*Fs on it) and the system is solved again, until every
-        stuck joint is held within breakaway. Moving joints get -sign(v)*level(|v|).
+        Friction is the torque f_j at each joint, |f_j| <= F_j (breakaway for a joint at
+        rest, v exactly 0; level(|v|) for a moving one), that opposes the joint's velocity
+        at the end of the coming physics step of h, w+ = w + h*q'', and holds that velocity
+        at 0 where it can (maximal dissipation; a bounded linear complementarity problem):
+        f_j = -F_j*sign(w+_j) where w+_j != 0, |f_j| <= F_j where w+_j = 0. The joints held
+        at 0 are the stuck ones and, with ``stop``, the moving ones stopped within the step;
+        every friction torque acts at its own joint, with the box weld's rows kept, so the
+        wrist sensors read the forces that change the load's momentum. q'' and the weld's
+        wrench follow from f (:meth:`_friction_torques` solves for it).
 
         Parameters
         ----------
@@ -616,9 +638,15 @@ class DualArmPlant(Closing, Plant):
         d2 : ndarray or float
             Acceleration disturbance, rad/s².
         q, w : ndarray, shape (14,)
-            Positions (rad) and the velocities the weld is evaluated at (rad/s).
+            Positions (rad) and the velocities the weld is evaluated at (rad/s): PyBullet's
+            half-step velocities, which its step integrates.
         v : ndarray, shape (14,)
             Velocities that set the friction (rad/s).
+        stop : bool
+            The accelerations of a physics step: moving joints may be stopped within it
+            (:meth:`_hold` then sets their velocity to exactly 0). Without, only the joints
+            at rest are solved for (the acceleration at a state) and moving ones get
+            -sign(v)*level(|v|).
 
         Returns
         -------
@@ -626,64 +654,153 @@ class DualArmPlant(Closing, Plant):
             (q'' (14,) rad/s², exactly 0 on stuck joints; the box weld (Weld) or None).
         """
         friction = self.friction
-        stuck = v == 0.0
-        direction = np.sign(v)
-        while True:
-            sliding = np.where(stuck, 0.0, friction.sliding_torque(v, direction))
-            acceleration = np.linalg.solve(matrix, force + sliding) + d2
-            acceleration, weld, reaction = self._constrain_rows(matrix, acceleration, q, w,
-                                                                stuck)
-            over = np.zeros(stuck.shape, dtype=bool)
-            over[stuck] = np.abs(reaction) > friction.breakaway[stuck]
-            if not over.any():
-                break
-            direction[over] = -np.sign(reaction[np.flatnonzero(over[stuck])])
-            stuck = stuck & ~over
+        rest = v == 0.0
+        limit = np.where(rest, friction.breakaway, friction.level(v))
+        mobility = np.linalg.inv(matrix)
+        free = mobility @ force + d2                 # q'' without friction and weld
+        coupling = mobility
+        weld_rows = None
+        if self.box is not None:
+            weld_rows = self._weld_rows(q, w)
+            jacobian = weld_rows[0]
+            weld_mobility = mobility @ jacobian.T                     # (M + A)^-1 J^T
+            gain = np.linalg.solve(jacobian @ weld_mobility, np.eye(jacobian.shape[0]))
+            coupling = mobility - weld_mobility @ gain @ weld_mobility.T
+            # The weld's end velocity J*w+ held at 0 for the friction law: its Baumgarte
+            # drift correction would otherwise have to move stuck joints, at any friction.
+            offset = w / self._h + free
+            offset = offset - weld_mobility @ (gain @ (jacobian @ offset))
+        else:
+            offset = w / self._h + free
+        start = np.where(rest, 0.0, -np.sign(v) * limit)
+        fixed = ~rest if not stop else np.zeros(rest.shape, dtype=bool)
+        torque = self._friction_torques(coupling, offset, limit, start, fixed)
+        held = np.abs(torque) < limit
+        stuck = held & rest
+        # The held joints as rows beside the weld's (drift correction included), the
+        # others' friction as solved: q'' and the weld's wrench.
+        target = np.where(rest, 0.0, -w / self._h)[held]
+        acceleration = mobility @ (force + np.where(held, 0.0, torque)) + d2
+        acceleration, weld, _ = self._constrain_rows(acceleration, weld_rows, held, target,
+                                                     mobility)
         acceleration[stuck] = 0.0
         self._stuck = stuck
-        self._direction = np.where(stuck, 0.0, direction)
+        self._stopping = held & ~rest
+        self._direction = np.where(held, 0.0, -np.sign(torque))
         return acceleration, weld
 
-    def _constrain_rows(self, matrix, acceleration, q, w, stuck):
-        """:meth:`_constrain` with the rows q''_j = 0 of the ``stuck`` joints beside the weld.
+    @staticmethod
+    def _constrain_rows(acceleration, weld_rows, locked, locked_target, mobility):
+        """The weld's rows (``weld_rows`` from :meth:`_weld_rows`, or None) and the rows
+        q''_j = target_j of the ``locked`` joints, solved for their reactions.
 
         Returns
         -------
         tuple
-            (q'', the box weld (Weld) or None, the stuck joints' reactions (N·m, in joint
-            order of ``stuck``); with the box, the smallest reactions when the rows are
-            dependent).
+            (q'', the box weld (Weld) or None, the locked joints' reactions in N·m, in joint
+            order); with the box, the smallest reactions when the rows are dependent (the
+            weld and the locked joints can lock more than the chain's 8 degrees of
+            freedom: statically indeterminate), least squares when their targets disagree.
         """
-        if not stuck.any():
-            acceleration, weld = self._constrain(matrix, acceleration, q, w)
-            return acceleration, weld, np.zeros(0)
-        rows = np.eye(stuck.size)[stuck]
-        target = np.zeros(rows.shape[0])
-        weld_rows = 0
-        if self.box is not None:
-            jacobian, weld_target, right_point, box_point = self._weld_rows(q, w)
-            rows = np.vstack((jacobian, rows))
-            target = np.concatenate((weld_target, target))
-            weld_rows = jacobian.shape[0]
-        mobility = np.linalg.solve(matrix, rows.T)
-        if weld_rows:
-            # With the box, stuck joints and the weld can lock more than the chain's
-            # 8 degrees of freedom: the rows are then dependent and the reactions not unique
-            # (statically indeterminate); the least-squares solution takes the smallest.
-            reaction = np.linalg.lstsq(rows @ mobility, target - rows @ acceleration,
-                                       rcond=None)[0]
-        else:
-            reaction = np.linalg.solve(rows @ mobility, target - rows @ acceleration)
-        acceleration = acceleration + mobility @ reaction
-        weld = None
-        if weld_rows:
-            weld = Weld(reaction[:weld_rows], jacobian, right_point, box_point)
-        return acceleration, weld, reaction[weld_rows:]
+        rows = np.eye(locked.size)[locked]
+        target = np.asarray(locked_target, dtype=float)
+        if weld_rows is None:
+            if not locked.any():
+                return acceleration, None, np.zeros(0)
+            reaction = np.linalg.solve(rows @ mobility @ rows.T, target - rows @ acceleration)
+            return acceleration + mobility @ rows.T @ reaction, None, reaction
+        jacobian, weld_target, right_point, box_point = weld_rows
+        rows = np.vstack((jacobian, rows))
+        target = np.concatenate((weld_target, target))
+        response = mobility @ rows.T
+        reaction = np.linalg.lstsq(rows @ response, target - rows @ acceleration,
+                                   rcond=DEPENDENT_ROWS_RCOND)[0]
+        weld_count = jacobian.shape[0]
+        weld = Weld(reaction[:weld_count], jacobian, right_point, box_point)
+        return acceleration + response @ reaction, weld, reaction[weld_count:]
+
+    def _friction_torques(self, coupling, offset, limit, start, fixed):
+        """The friction torques of :meth:`_stick_slip`: min 1/2*f'*P*f + f'*c, |f| <= F.
+
+        A primal active-set method for this convex, bound-constrained quadratic programme
+        (P positive semi-definite, singular with the weld); its gradient P*f + c is w+/h, so
+        its optimality conditions are the friction law of :meth:`_stick_slip`. Each
+        iteration lowers the objective: no cycling. P's dependent directions (the weld's
+        closed chain, statically indeterminate) get the least-squares step, and a torque
+        that the objective does not fix stays where it is.
+
+        Parameters
+        ----------
+        coupling : ndarray, shape (14, 14)
+            P, the end acceleration per unit friction torque, 1/(kg·m²).
+        offset : ndarray, shape (14,)
+            c = w/h + q'' without friction (with the weld's end velocity held at 0),
+            rad/s².
+        limit : ndarray, shape (14,)
+            F >= 0, N·m.
+        start : ndarray, shape (14,)
+            A feasible start, N·m; its joints at a bound start in the working set.
+        fixed : ndarray of bool, shape (14,)
+            Joints kept at their start.
+
+        Returns
+        -------
+        ndarray, shape (14,)
+            f in N·m.
+        """
+        torque = start.copy()
+        bound = fixed | (np.abs(torque) >= limit)
+        scale = 1.0 + np.max(np.abs(offset))
+        tolerance = FRICTION_TOLERANCE * scale
+        for _ in range(FRICTION_ITERATIONS):
+            gradient = coupling @ torque + offset
+            free = ~bound
+            step = np.zeros_like(torque)
+            if free.any():
+                block = coupling[np.ix_(free, free)]
+                solution = np.linalg.lstsq(block, -gradient[free],
+                                           rcond=DEPENDENT_ROWS_RCOND)[0]
+                residual = -gradient[free] - block @ solution
+                if np.max(np.abs(residual)) > tolerance:
+                    solution = residual          # a descent ray along P's null space
+                    ray = True
+                else:
+                    ray = False
+                step[free] = solution
+            if not free.any() or (not ray and np.max(np.abs(step)) <= FRICTION_STEP_FLOOR
+                                  * (1.0 + np.max(limit))):
+                # At the working set's minimum: release the bound torque whose gradient
+                # says the objective falls by moving it inward, if any.
+                inward = np.where(bound & ~fixed, np.sign(torque) * gradient, 0.0)
+                inward[limit == 0.0] = 0.0
+                k = int(np.argmax(inward))
+                if inward[k] <= tolerance:
+                    return torque
+                bound[k] = False
+                continue
+            # Longest step within the bounds (all of it unless a ray or a bound blocks).
+            room = np.full(torque.shape, np.inf)
+            up = step > 0.0
+            down = step < 0.0
+            room[up] = (limit[up] - torque[up]) / step[up]
+            room[down] = (-limit[down] - torque[down]) / step[down]
+            k = int(np.argmin(room))
+            if ray or room[k] < 1.0:
+                alpha = max(room[k], 0.0)
+                torque = np.clip(torque + alpha * step, -limit, limit)
+                torque[k] = limit[k] * np.sign(step[k])
+                bound[k] = True
+            else:
+                torque = torque + step
+        self.unresolved_friction_solves += 1
+        return torque
 
     def _hold(self, q_start, states, w_previous):
         """After a physics step with friction: stuck joints back to exactly where they were
-        and at rest; a joint whose velocity changed sign over the step is stopped there
-        (velocity 0), so that the next step's :meth:`_stick_slip` sticks or reverses it.
+        and at rest, joints stopped within the step (:meth:`_stick_slip`) at exactly 0, so
+        that the next step's :meth:`_stick_slip` sticks or reverses them. Both resets are of
+        round-off size: the step's constraint rows brought those joints there. A velocity
+        that still changed sign (not foreseen by the step's solve) is stopped too.
 
         Returns
         -------
@@ -693,8 +810,8 @@ class DualArmPlant(Closing, Plant):
         q = np.array([s[0] for s in states])
         w = np.array([s[1] for s in states])
         stuck = self._stuck
-        crossed = ~stuck & (w * self._direction < 0.0)
-        stop = stuck | crossed
+        crossed = ~stuck & ~self._stopping & (w * self._direction < 0.0)
+        stop = stuck | self._stopping | crossed
         if stop.any():
             q[stuck] = q_start[stuck]
             w[stop] = 0.0
