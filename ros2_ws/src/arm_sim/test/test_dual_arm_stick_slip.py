@@ -1,0 +1,93 @@
+"""Stick/slip of the dual arm carrying the box: the wrist sensors obey Newton's law.
+
+The two shoulder joints that lift the welded box (left_joint_2, right_joint_2) are driven
+open loop, the hold voltages plus 1 V at 2 Hz, against 1 N*m Coulomb (1.25 N*m breakaway)
+friction on every joint: the load creeps up and down by about 0.1 mm, its joints sticking
+and reversing many times. One physics step a sample (substeps=1), so the force the wrist
+sensors read at sample k (from the step k-1 -> k) is the one that accelerated the box over
+that step: a_z = (z_k - 2*z_(k-1) + z_(k-2))/Ts² exactly, but for the curvature of z(q)
+(measured: the sum then agrees with m*(g + a_z) to 3e-5 N). The tolerance, 1 % of the
+weight W = 31.4 N, is 5 times below the 5 % the issue asks of exp3_box_realistic;
+stopping a reversing joint by resetting its velocity after the step (before 2026-12-17)
+put the sum 2.9 N (9.3 % of W) off and the weld 4.8 um apart.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from arm_sim import dual_arm_plant as dap
+from arm_sim import rigid_body
+from arm_sim.disturbances import DisturbanceSet
+from arm_sim.friction import JointFriction
+from dual_arm_description import robot_model
+
+N = 14
+PERIOD_NS = 1_000_000
+TS = PERIOD_NS * 1e-9
+DRIVEN = [1, 8]                       # left_joint_2, right_joint_2
+SAMPLES = 1500
+SETTLE = 200                          # samples left out: the start's transient
+BOX_MASS = 2.0
+
+
+@pytest.fixture(scope='module')
+def run():
+    """The open-loop run: wrist F_z sums (N), box heights (m), weld drifts (m), velocities."""
+    model = rigid_body.default_motor_model()
+    resistance = model.r_over_l / model.g
+    ready = robot_model.posture('ready')
+    friction = JointFriction([1.0] * N, [1.25] * N, [0.01] * N)
+    plant = dap.DualArmPlant(model, DisturbanceSet(dap.JOINT_NAMES, ()),
+                             np.vstack((ready, np.zeros(N), np.zeros(N))), PERIOD_NS,
+                             substeps=1, box_mass=BOX_MASS, friction=friction)
+    try:
+        hold = plant.hold_currents()
+        plant.state = np.vstack((ready, np.zeros(N), hold))
+        force, height, drift, velocity = [], [], [], []
+        for k in range(SAMPLES):
+            u = resistance * hold
+            u[DRIVEN] += 1.0 * math.sin(2.0 * math.pi * k * TS / 0.5)
+            plant.step(u)
+            wrenches = plant.wrist_wrenches('world')
+            force.append(wrenches['left'].force[2] + wrenches['right'].force[2])
+            height.append(plant.box_pose().position[2])
+            drift.append(plant.box_closure()[1])
+            velocity.append(plant.state[1].copy())
+        unresolved = plant.unresolved_friction_solves
+    finally:
+        plant.close()
+    return (np.array(force), np.array(height), np.array(drift), np.array(velocity),
+            unresolved)
+
+
+def test_the_run_sticks_and_reverses_the_driven_joints(run):
+    _, height, _, velocity, unresolved = run
+    for joint in DRIVEN:
+        rest = velocity[SETTLE:, joint] == 0.0
+        sticks = np.count_nonzero(~rest[:-1] & rest[1:])
+        moving = velocity[SETTLE:, joint][~rest]
+        assert sticks >= 4                                   # about 2 reversals a period
+        assert np.count_nonzero(np.diff(np.sign(moving))) >= 4
+    assert 5e-5 < np.ptp(height[SETTLE:]) < 1e-3            # it moves, 0.1 mm
+    assert unresolved == 0
+
+
+def test_wrist_force_sum_obeys_newtons_law_at_every_sample(run):
+    force, height, _, _, _ = run
+    mass = BOX_MASS + 2.0 * robot_model.HAND_MASS
+    weight = mass * rigid_body.GRAVITY
+    acceleration = (height[2:] - 2.0 * height[1:-1] + height[:-2]) / TS ** 2
+    residual = np.abs(force[2:] + mass * (rigid_body.GRAVITY + acceleration))[SETTLE:]
+    assert residual.max() < 0.01 * weight
+    # the load does accelerate: the law is not met by a sum that merely stays at -W
+    assert np.max(np.abs(mass * acceleration[SETTLE:])) > 0.03
+
+
+def test_the_weld_keeps_its_velocity_through_every_stop(run):
+    # A velocity reset after the step broke the weld's velocity constraint: its drift,
+    # which the Baumgarte term then pulls back, reached 4.8 um; within the step's rows it
+    # stays at the integration error.
+    _, _, drift, _, _ = run
+    assert drift[SETTLE:].max() < 1e-7
