@@ -49,6 +49,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from absmc_bringup.errors import BringupError
 from absmc_bringup.live_view import MESSAGE_ENCODING, ros2msg_schema, SCHEMA_ENCODING
 from absmc_bringup.live_view import Throttle, topic_rates
+from absmc_common import graph
 from absmc_common.parameters import Param
 from absmc_ros import ros_messages
 from absmc_ros.ros_node import run_node
@@ -228,8 +229,12 @@ class FoxgloveBridgeNode(Node):
         watched = self._listener.watched()
         if watched is None:
             return
+        again = not watched <= set(self.forwarded)
         for topic, forwarded in self.forwarded.items():
             if topic in watched and forwarded.subscription is None:
+                if topic == graph.TOPIC_JOINT_STATES and not self._start_is_safe():
+                    again = True
+                    continue
                 forwarded.subscription = self._readers.create_subscription(
                     forwarded.message_class, topic, lambda _: None, READER_QOS, raw=True)
                 self.get_logger().info(f'reading {topic} (a client subscribed)')
@@ -242,10 +247,30 @@ class FoxgloveBridgeNode(Node):
                 self._poll_timer.reset()
         elif not self._poll_timer.is_canceled():
             self._poll_timer.cancel()
-        if not watched <= set(self.forwarded):
-            # subscribed between the channel's creation and its entry here: next poll
+        if again:
+            # subscribed between a channel's creation and its entry here, or held back
             with self._listener.lock:
                 self._listener.changed = True
+
+    def _start_is_safe(self):
+        """Whether a /joint_states reader of ours can no longer start a lockstep run early.
+
+        arm_sim starts once ``wait_for_subscribers`` readers of /joint_states matched: ours
+        must not stand in for one of the loop's or the recorder's that is still to come
+        (they would miss the first samples). So ours waits until the graph has that many
+        others; with arm_sim's parameter not read yet, it waits for it.
+        """
+        if not any(info.node_name == graph.NODE_ARM_SIM
+                   for info in self.get_publishers_info_by_topic(graph.TOPIC_JOINT_STATES)):
+            return True  # another publisher (a bag's player): nothing waits for readers
+        if self._parameter_period <= 0:
+            return True  # parameters not read: no way to tell (documented)
+        needed = self.parameters.get(f'/{graph.NODE_ARM_SIM}.wait_for_subscribers')
+        if needed is None:
+            return False
+        others = [info for info in self.get_subscriptions_info_by_topic(
+            graph.TOPIC_JOINT_STATES) if info.node_name != self._readers.get_name()]
+        return len(others) >= needed
 
     def _poll(self):
         self._follow_clients()
