@@ -261,6 +261,62 @@ def test_a_topic_is_read_only_while_a_client_subscribes():
         rclpy.try_shutdown(context=context)
 
 
+def test_a_client_on_joint_states_waits_for_the_lockstep_start():
+    """Our /joint_states reader never counts among the readers arm_sim waits for."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+
+    from absmc_bringup.foxglove_bridge import FoxgloveBridgeNode
+    from graph_helpers import in_process_domain
+
+    context = rclpy.Context()
+    rclpy.init(args=['--ros-args', '-p', 'port:=0', '-p', 'discovery_period:=0.1', '-p',
+                     'parameter_period:=0.5'], context=context, domain_id=in_process_domain())
+    stop, spinner, nodes = threading.Event(), None, []
+    try:
+        bridge = FoxgloveBridgeNode(context=context)
+        plant = rclpy.create_node('arm_sim', context=context)  # as arm_sim: waits for one
+        plant.declare_parameter('wait_for_subscribers', 1)
+        publisher = plant.create_publisher(JointState, '/joint_states', 10)
+        plant.create_timer(0.002, lambda: publisher.publish(JointState(name=['joint_1'])))
+        observer = rclpy.create_node('observer', context=context)
+        nodes = [bridge, plant, observer]
+        executor = EventsExecutor(context=context)
+        for node in nodes:
+            executor.add_node(node)
+
+        def spin():
+            while not stop.is_set():
+                executor.spin_once(timeout_sec=0.05)
+
+        spinner = threading.Thread(target=spin)
+        spinner.start()
+
+        async def client():
+            url = f'ws://127.0.0.1:{bridge.port}'
+            async with websockets.connect(url, subprotocols=SUBPROTOCOLS) as connection:
+                channel = await _next_channel(connection, '/joint_states')
+                await connection.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                    {'id': 5, 'channelId': channel['id']}]}))
+                await asyncio.to_thread(
+                    _until, lambda: '/arm_sim.wait_for_subscribers' in bridge.parameters,
+                    "the bridge never read arm_sim's parameters")
+                await asyncio.sleep(0.5)  # five discovery polls: still held back
+                assert _bridge_readers(plant, '/joint_states') == []
+                observer.create_subscription(JointState, '/joint_states', lambda _: None, 10)
+                await _data(connection, 3)
+                assert len(_bridge_readers(plant, '/joint_states')) == 1
+
+        asyncio.run(client())
+    finally:
+        stop.set()
+        if spinner is not None:
+            spinner.join()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
 def test_topic_rates_and_throttle():
     assert topic_rates(['/clock=10', '/a/b=2.5'], 100.0) == {'/clock': 10.0, '/a/b': 2.5}
     for bad in (['clock=10'], ['/clock=0'], ['/clock=x'], ['/clock=nan'], ['/clock']):

@@ -23,7 +23,9 @@ most ``max_rate`` Hz, or the topic's entry in ``topic_rates``); the messages in 
 overwritten in the reader's one-deep history, never copied to Python. So the 1 kHz loop pays
 one more best-effort delivery per message of a watched topic, and this process a few hundred
 takes per second, whatever the loop's rate. The log time of a forwarded message is the wall
-time it was taken; docs/foxglove_layout.json plots over it (receive time).
+time it was taken; docs/foxglove_layout.json plots over it (receive time). The run does not
+wait for the bridge; a client's /joint_states subscription is served once the lockstep start
+can no longer count our reader among those it waits for (:meth:`_start_is_safe`).
 
 Seen with foxglove-sdk 0.30.3 on a loaded machine: a subscription that a client sends within
 moments of a channel's advertisement can reach the server before the channel does ("attempted
