@@ -91,3 +91,26 @@ def test_the_weld_keeps_its_velocity_through_every_stop(run):
     # stays at the integration error.
     _, _, drift, _, _ = run
     assert drift[SETTLE:].max() < 1e-7
+
+
+@pytest.mark.parametrize('limit, expected, gradient', [
+    # joint 1 alone: -c/p = -1 within 1.5 (held, end velocity 0); joint 2 coupled to 3
+    # through a rank-1 block (as the weld couples joints): f2 - f3 = 2 held at 0 gradient
+    (1.5, [-1.0, 1.0, -1.0], [0.0, 0.0, 0.0]),
+    # bounds 0.8: joint 1 slides, f = -0.8, gradient 2*(-0.8) + 2 = 0.4 > 0 (moving +,
+    # friction -); joints 2 and 3 at their bounds, f2 - f3 = 1.6 < 2, gradients -0.4, +0.4
+    (0.8, [-0.8, 0.8, -0.8], [0.4, -0.4, 0.4]),
+])
+def test_friction_solve_by_hand(limit, expected, gradient):
+    # min 1/2 f'Pf + f'c, |f| <= F: P = diag(2) (+) [[1, -1], [-1, 1]], c = (2, -2, 2)
+    # (orthogonal to P's null direction (0, 1, 1), as the plant makes it)
+    coupling = np.array([[2.0, 0.0, 0.0], [0.0, 1.0, -1.0], [0.0, -1.0, 1.0]])
+    offset = np.array([2.0, -2.0, 2.0])
+    plant = dap.DualArmPlant.__new__(dap.DualArmPlant)
+    plant.unresolved_friction_solves = 0
+    limits = np.full(3, limit)
+    torque = plant._friction_torques(coupling, offset, limits, np.zeros(3),
+                                     np.zeros(3, dtype=bool))
+    np.testing.assert_allclose(torque, expected, atol=1e-12)
+    np.testing.assert_allclose(coupling @ torque + offset, gradient, atol=1e-12)
+    assert np.all(np.abs(torque) <= limits) and plant.unresolved_friction_solves == 0
