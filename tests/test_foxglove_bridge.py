@@ -279,10 +279,11 @@ def test_a_client_on_joint_states_waits_for_the_lockstep_start():
         plant.declare_parameter('wait_for_subscribers', 1)
         publisher = plant.create_publisher(JointState, '/joint_states', 10)
         plant.create_timer(0.002, lambda: publisher.publish(JointState(name=['joint_1'])))
+        # never spun: its subscription, made from the client's thread, is only seen in the graph
         observer = rclpy.create_node('observer', context=context)
         nodes = [bridge, plant, observer]
         executor = EventsExecutor(context=context)
-        for node in nodes:
+        for node in nodes[:2]:
             executor.add_node(node)
 
         def spin():
