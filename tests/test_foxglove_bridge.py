@@ -179,11 +179,14 @@ async def _next_channel(connection, topic):
                     return channel
 
 
-async def _data(connection, count):
+async def _data(connection, count, subscription):
+    """The next ``count`` messages of ``subscription`` (an earlier one's still queued are
+    skipped)."""
     received = []
     while len(received) < count:
         message = await asyncio.wait_for(connection.recv(), 30)
-        if isinstance(message, bytes):
+        if isinstance(message, bytes) and struct.unpack_from('<I', message, 1)[0] == \
+                subscription:
             received.append(message)
     return received
 
@@ -234,7 +237,7 @@ def test_a_topic_is_read_only_while_a_client_subscribes():
                 assert TOPIC in bridge.forwarded
                 await connection.send(json.dumps({'op': 'subscribe', 'subscriptions': [
                     {'id': 3, 'channelId': channel['id']}]}))
-                received = await _data(connection, 10)
+                received = await _data(connection, 10, 3)
                 assert len(_bridge_readers(talker, TOPIC)) == 1
                 stamps = [deserialize_message(data[13:], JointState).header.stamp.nanosec
                           for data in received]
@@ -246,7 +249,7 @@ def test_a_topic_is_read_only_while_a_client_subscribes():
                 # again, then a disconnection without unsubscribing
                 await connection.send(json.dumps({'op': 'subscribe', 'subscriptions': [
                     {'id': 4, 'channelId': channel['id']}]}))
-                await _data(connection, 1)
+                await _data(connection, 1, 4)
                 assert len(_bridge_readers(talker, TOPIC)) == 1
             _until(lambda: not _bridge_readers(talker, TOPIC),
                    'the reader outlived the client')
@@ -305,7 +308,7 @@ def test_a_client_on_joint_states_waits_for_the_lockstep_start():
                 await asyncio.sleep(0.5)  # five discovery polls: still held back
                 assert _bridge_readers(plant, '/joint_states') == []
                 observer.create_subscription(JointState, '/joint_states', lambda _: None, 10)
-                await _data(connection, 3)
+                await _data(connection, 3, 5)
                 assert len(_bridge_readers(plant, '/joint_states')) == 1
 
         asyncio.run(client())
