@@ -278,10 +278,12 @@ def test_the_adrc_realistic_dual_arm_eval_holds_its_tuning_result():
     assert result['spec'] == spec.document and len(result['trials']) == spec.trials
     best = min(result['trials'], key=lambda t: (t['cost'], t['number']))
     assert result['best']['frozen'] == spec.frozen('adrc', best['values'])
-    evaluation = read_spec(root / 'dual_arm_realistic_eval_adrc.yaml')
-    assert evaluation['scenario'] == 'exp1_circle_realistic'
-    for key, value in result['best']['frozen'].items():
-        assert evaluation['set'][key] == value, key
+    # its own eval spec and the six controllers' one (after the plant's stick/slip fix)
+    for name in ('dual_arm_realistic_eval_adrc.yaml', 'eval_exp1_circle_realistic_six.yaml'):
+        evaluation = read_spec(root / name)
+        assert evaluation['scenario'] == 'exp1_circle_realistic'
+        for key, value in result['best']['frozen'].items():
+            assert evaluation['set'][key] == value, f'{name}: {key}'
 
 
 @pytest.mark.slow  # builds the dual arm: the full tier only

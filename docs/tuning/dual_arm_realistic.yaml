@@ -5,12 +5,16 @@
 #       --out docs/tuning/dual_arm_realistic
 # The tuning scenario is not an evaluation scenario (dual_arm_realistic_scenario.yaml beside
 # this file: 0.06 m circles from another start, 1.5 turns of 3 s, 5.5 s, window from 1 s;
-# realism seeds 1000 and 1001, evaluation 0-9). One trial (2 runs) costs about 15 s of CPU.
+# realism seeds 1000 and 1001, evaluation 0-9). One trial (2 runs) cost about 15 s of CPU
+# before the plant's stick/slip fix (commit 74fc80a), 32 s after it (timed 2026-12-17).
+# Budget: 20 trials (8 startup) before the fix; rerun after it with 4 trials (2 startup: the
+# first and one random, then TPE's), the same for the six controllers (this spec and
+# dual_arm_realistic_issue14.yaml), to fit the time box (about 13 min of CPU for the six).
 scenario: dual_arm_realistic_scenario.yaml
 seeds: [1000, 1001]
-trials: 20
+trials: 4
 sampler_seed: 12
-startup_trials: 8
+startup_trials: 2
 # The error term is the worst arm's EE RMS error (m). w: 1 V/s of the worst joint's TV(u)/s
 # weighs as 0.02 um of EE RMS error. At ABSMC + NDO's shipped point on the tuning task
 # (EE RMS ~1.3e-4 m, TV(u)/s ~860 V/s) the effort term is ~1/8 of the cost, as paper_sim's
@@ -30,7 +34,8 @@ set:
   absmc_controller.pid_rc.filter_order: 2
   ndo_observer.filter_order: 2
 # Every controller's first trial is its shipped ideal-plant dual-arm gains (factors 1,
-# filters off), the next 7 are random in the box, the last 12 TPE's. mu2 = 0 (xi2 unused).
+# filters off), then random trials in the box up to startup_trials, then TPE's. mu2 = 0
+# (xi2 unused).
 controllers:
   absmc:
     start:

@@ -9,8 +9,8 @@ scenario: exp1_circle_realistic
 controllers: [adrc]
 seeds: 10
 set:
-  absmc_controller.adrc.controller_bandwidth: [264.38, 264.38, 264.38, 264.38, 264.38,
-                                               175.57, 175.57, 264.38, 264.38, 264.38,
-                                               264.38, 264.38, 175.57, 175.57]
+  absmc_controller.adrc.controller_bandwidth: [264.38, 264.38, 264.38, 264.38, 264.38, 175.57,
+                                               175.57, 264.38, 264.38, 264.38, 264.38, 264.38,
+                                               175.57, 175.57]
   absmc_controller.adrc.observer_bandwidth: 69.18
   absmc_controller.adrc.current_bandwidth: 673.86

@@ -6,15 +6,15 @@
 #       --out docs/tuning/dual_arm_realistic_issue14
 # The tuning scenario is not an evaluation scenario (dual_arm_realistic_scenario.yaml beside
 # this file: 0.06 m circles from another start, 1.5 turns of 3 s, 5.5 s, window from 1 s;
-# realism seeds 1000 and 1001, evaluation 0-9). One trial (2 runs) costs about 15 s of CPU.
-# Budget cut for the time box (2026-12-17, one trial took ~40 s of wall time on the shared
-# machine): 12 trials each, not B's 20, the same for the three; the random share kept (5 of
-# 12 as 8 of 20).
+# realism seeds 1000 and 1001, evaluation 0-9). One trial (2 runs) cost 17-18 s of CPU
+# before the plant's stick/slip fix (commit 74fc80a; 12 trials each then, 5 startup), about
+# 32 s after it. Rerun after the fix with dual_arm_realistic.yaml's budget, the same for the
+# six controllers: 4 trials (2 startup), cut to fit the time box.
 scenario: dual_arm_realistic_scenario.yaml
 seeds: [1000, 1001]
-trials: 12
+trials: 4
 sampler_seed: 12
-startup_trials: 5
+startup_trials: 2
 # The cost of dual_arm_realistic.yaml: the worst arm's EE RMS error (m) + w TV(u)/s of the
 # worst joint, w = 2e-8 m/(V/s) (1 V/s weighs as 0.02 um of EE RMS error).
 cost_error: ee
@@ -30,7 +30,7 @@ set:
   absmc_controller.super_twisting.filter_order: 2
 # Every controller's first trial is its shipped ideal-plant dual-arm gains (exp1_circle.yaml's
 # issue-14 section, set below per controller as the tuning scenario carries none; factors 1,
-# filters off), the next 4 random in the box, the last 7 TPE's. The factor ranges are
+# filters off), then random trials up to startup_trials, then TPE's. The factor ranges are
 # dual_arm_realistic.yaml's absmc ranges for the same parameter (k1-k3, delta3, xi3,
 # filters); super-twisting's sta_k1 and sta_k2 (switching gains, as delta3) get delta3's
 # range. mu2 = 0 (xi2 unused).
