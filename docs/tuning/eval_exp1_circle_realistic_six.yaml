@@ -3,10 +3,9 @@
 # dual_arm_realistic_issue14.yaml, rerun after the plant's stick/slip fix, commit 74fc80a;
 # frozen into exp1_circle_realistic.yaml, ADRC's gains below as its eval spec
 # dual_arm_realistic_eval_adrc.yaml holds them; only the adrc cells read them),
-# docs/experiments.md, "exp1_circle_realistic: the six tuned for the realistic plant".
+# docs/experiments.md, "exp1_circle_realistic: the six on the fixed plant".
 # 68-411 s of wall time a run on the fixed plant under load (2026-12-17). Seeds 0-2 were run
-# (the time box); seeds: 10
-# resumes the same directory to seeds 0-9.
+# (the time box); seeds: 10 resumes the same directory to seeds 0-9.
 #   ros2 run absmc_bringup sweep docs/tuning/eval_exp1_circle_realistic_six.yaml \
 #       --out results/realistic/exp1_circle_six --workers 1
 scenario: exp1_circle_realistic
