@@ -47,13 +47,14 @@ from absmc_controller.pid_repetitive import PidRepetitive  # noqa: E402
 from absmc_experiment.scenario import Scenario  # noqa: E402
 
 
-def adrc_state_space(model, ts, wc, wo, wi):
+def adrc_state_space(model, ts, wc, wo, wi, b0=0.0):
     """(Ac, Bc, Cc, Dc) of ADRC at zero reference: xc' = Ac xc + Bc x, u = Cc xc + Dc x.
 
-    xc = (z1, z2, z3, current integral), x = (q rad, dq rad/s, i A), u in V.
+    xc = (z1, z2, z3, current integral), x = (q rad, dq rad/s, i A), u in V; b0 is the
+    ESO's input gain (0: the model's).
     """
     def step(xc, x):
-        controller = Adrc(model, [wc], [wo], [wi], [0.0], ts)
+        controller = Adrc(model, [wc], [wo], [wi], [b0], ts)
         controller.eso.reset([0.0])
         controller.eso.z[:, 0] = xc[:3]
         controller._current_integral[0] = xc[3]

@@ -32,7 +32,6 @@ import tune_adrc_ideal_issue14 as adrc_tuning  # noqa: E402
 import tune_pid_rc as base  # noqa: E402
 
 from absmc_common import graph  # noqa: E402
-from absmc_controller.adrc import Adrc  # noqa: E402
 from absmc_experiment.scenario import Scenario  # noqa: E402
 from arm_sim.rigid_body import GRAVITY, RigidBodyModel  # noqa: E402
 from dual_arm_description import robot_model  # noqa: E402
@@ -81,20 +80,6 @@ def stable_scales(values, joint, ts, delay):
     return float(SCALES[low]), float(SCALES[high])
 
 
-def adrc_state_space(model, ts, wc, b0):
-    """As tune_adrc_ideal_issue14.adrc_state_space, with the ESO's b0 given (0: model a)."""
-    def step(xc, x):
-        controller = Adrc(model, [wc], [WO], [WI], [b0], ts)
-        controller.eso.reset([0.0])
-        controller.eso.z[:, 0] = xc[:3]
-        controller._current_integral[0] = xc[3]
-        u = controller.step(np.array([x[0]]), np.array([x[1]]), np.array([x[2]]),
-                            np.zeros((4, 1)), None)
-        new = np.concatenate((controller.eso.z[:, 0], controller._current_integral))
-        return new, float(u[0])
-    return adrc_tuning._affine(step, 4)
-
-
 def coupled_radius(values, ts, inertia, stiffness, delay, b0=None):
     """Spectral radius of one arm (7 joints) under per-joint ADRC, linearized at a posture.
 
@@ -127,8 +112,8 @@ def coupled_radius(values, ts, inertia, stiffness, delay, b0=None):
     closed = np.zeros((size, size))
     closed[:3 * n, :3 * n] = ad
     for j in range(n):
-        ac, bc, cc, dc = adrc_state_space(adrc_tuning.joint_model(values, j), ts, WC[j],
-                                          0.0 if b0 is None else b0[j])
+        ac, bc, cc, dc = adrc_tuning.adrc_state_space(
+            adrc_tuning.joint_model(values, j), ts, WC[j], WO, WI, 0.0 if b0 is None else b0[j])
         rows = slice(3 * n + nc * j, 3 * n + nc * (j + 1))
         plant = [j, n + j, 2 * n + j]
         closed[rows, plant], closed[rows, rows] = bc, ac
