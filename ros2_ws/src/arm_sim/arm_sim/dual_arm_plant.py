@@ -105,8 +105,9 @@ constraint; docs/robot.md.)
 Modules: the inertia-change parser is :mod:`arm_sim.inertia_changes`, the box's model, URDF
 and weld record :mod:`arm_sim.payload`, the rigid-body queries (M, h, flange poses) and the
 nominal motor model :mod:`arm_sim.rigid_body`, the frame and quaternion helpers
-:mod:`absmc_common.spatial`. This module keeps the plant alone, still over 500 lines (about 910
-of them the class): its methods (armature, weld, stiction, inertia switching, sensors) all
+:mod:`absmc_common.spatial`, the friction solve (a bounded quadratic programme)
+:mod:`arm_sim.friction_solve`. This module keeps the plant alone, still over 500 lines (about
+870 of them the class): its methods (armature, weld, stiction, inertia switching, sensors) all
 act on one PyBullet state and share one closed-chain solve per step, so splitting the class
 would spread one state and one solve over several modules.
 """
@@ -127,6 +128,7 @@ from absmc_common.spatial import (compose, invert, link_frame, Pose, quaternion_
 from absmc_common.timing import ns_to_s
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.errors import ArmSimError
+from arm_sim.friction_solve import DEPENDENT_ROWS_RCOND, friction_torques
 from arm_sim.inertia_changes import (InertiaChange, parse_inertia_change,
                                      split_disturbance_specs)
 from arm_sim.payload import Box, BOX_LINK, BOX_SIZE, box_urdf, Weld
@@ -140,17 +142,6 @@ JOINT_NAMES = robot_model.JOINT_NAMES
 SIDES = robot_model.SIDES
 WELD_FREQUENCY = 200.0          # rad/s: Baumgarte stabilisation of the weld, critically damped
 JACOBIAN_STEP = 1e-4            # s: difference of J along q' for the bias J'*q'
-# Friction solve (DualArmPlant._friction_torques): singular values of P's blocks below this
-# share of the largest are the weld's dependence, not stiffness (on exp3_box_realistic the
-# genuine ones of the locked rows reach down to 1e-10, the dependent ones are below 1e-13,
-# the round-off of J; numpy's default, eps*rows, kept those and amplified round-off up to
-# 1e8 N); a gradient below FRICTION_TOLERANCE*(1 + |c|) (rad/s²) counts as 0, a step below
-# FRICTION_STEP_FLOOR*(1 + F) (N·m) as none; the iterations are capped (never reached in
-# the shipped scenarios; counted in unresolved_friction_solves).
-DEPENDENT_ROWS_RCOND = 1e-11
-FRICTION_TOLERANCE = 1e-9
-FRICTION_STEP_FLOOR = 1e-12
-FRICTION_ITERATIONS = 200
 
 
 # --- the plant ---------------------------------------------------------------------------
@@ -626,7 +617,7 @@ class DualArmPlant(Closing, Plant):
         at 0 are the stuck ones and, with ``stop``, the moving ones stopped within the step;
         every friction torque acts at its own joint, with the box weld's rows kept, so the
         wrist sensors read the forces that change the load's momentum. q'' and the weld's
-        wrench follow from f (:meth:`_friction_torques` solves for it).
+        wrench follow from f (:func:`arm_sim.friction_solve.friction_torques` solves for it).
 
         Parameters
         ----------
@@ -674,7 +665,8 @@ class DualArmPlant(Closing, Plant):
             offset = w / self._h + free
         start = np.where(rest, 0.0, -np.sign(v) * limit)
         fixed = ~rest if not stop else np.zeros(rest.shape, dtype=bool)
-        torque = self._friction_torques(coupling, offset, limit, start, fixed)
+        torque, resolved = friction_torques(coupling, offset, limit, start, fixed)
+        self.unresolved_friction_solves += not resolved
         held = np.abs(torque) < limit
         stuck = held & rest
         # The held joints as rows beside the weld's (drift correction included), the
@@ -718,82 +710,6 @@ class DualArmPlant(Closing, Plant):
         weld_count = jacobian.shape[0]
         weld = Weld(reaction[:weld_count], jacobian, right_point, box_point)
         return acceleration + response @ reaction, weld, reaction[weld_count:]
-
-    def _friction_torques(self, coupling, offset, limit, start, fixed):
-        """The friction torques of :meth:`_stick_slip`: min 1/2*f'*P*f + f'*c, |f| <= F.
-
-        A primal active-set method for this convex, bound-constrained quadratic programme
-        (P positive semi-definite, singular with the weld); its gradient P*f + c is w+/h, so
-        its optimality conditions are the friction law of :meth:`_stick_slip`. Each
-        iteration lowers the objective: no cycling. P's dependent directions (the weld's
-        closed chain, statically indeterminate) get the least-squares step, and a torque
-        that the objective does not fix stays where it is.
-
-        Parameters
-        ----------
-        coupling : ndarray, shape (14, 14)
-            P, the end acceleration per unit friction torque, 1/(kg·m²).
-        offset : ndarray, shape (14,)
-            c = w/h + q'' without friction (with the weld's end velocity held at 0),
-            rad/s².
-        limit : ndarray, shape (14,)
-            F >= 0, N·m.
-        start : ndarray, shape (14,)
-            A feasible start, N·m; its joints at a bound start in the working set.
-        fixed : ndarray of bool, shape (14,)
-            Joints kept at their start.
-
-        Returns
-        -------
-        ndarray, shape (14,)
-            f in N·m.
-        """
-        torque = start.copy()
-        bound = fixed | (np.abs(torque) >= limit)
-        scale = 1.0 + np.max(np.abs(offset))
-        tolerance = FRICTION_TOLERANCE * scale
-        for _ in range(FRICTION_ITERATIONS):
-            gradient = coupling @ torque + offset
-            free = ~bound
-            step = np.zeros_like(torque)
-            if free.any():
-                block = coupling[np.ix_(free, free)]
-                solution = np.linalg.lstsq(block, -gradient[free],
-                                           rcond=DEPENDENT_ROWS_RCOND)[0]
-                residual = -gradient[free] - block @ solution
-                if np.max(np.abs(residual)) > tolerance:
-                    solution = residual          # a descent ray along P's null space
-                    ray = True
-                else:
-                    ray = False
-                step[free] = solution
-            if not free.any() or (not ray and np.max(np.abs(step)) <= FRICTION_STEP_FLOOR
-                                  * (1.0 + np.max(limit))):
-                # At the working set's minimum: release the bound torque whose gradient
-                # says the objective falls by moving it inward, if any.
-                inward = np.where(bound & ~fixed, np.sign(torque) * gradient, 0.0)
-                inward[limit == 0.0] = 0.0
-                k = int(np.argmax(inward))
-                if inward[k] <= tolerance:
-                    return torque
-                bound[k] = False
-                continue
-            # Longest step within the bounds (all of it unless a ray or a bound blocks).
-            room = np.full(torque.shape, np.inf)
-            up = step > 0.0
-            down = step < 0.0
-            room[up] = (limit[up] - torque[up]) / step[up]
-            room[down] = (-limit[down] - torque[down]) / step[down]
-            k = int(np.argmin(room))
-            if ray or room[k] < 1.0:
-                alpha = max(room[k], 0.0)
-                torque = np.clip(torque + alpha * step, -limit, limit)
-                torque[k] = limit[k] * np.sign(step[k])
-                bound[k] = True
-            else:
-                torque = torque + step
-        self.unresolved_friction_solves += 1
-        return torque
 
     def _hold(self, q_start, states, w_previous):
         """After a physics step with friction: stuck joints back to exactly where they were

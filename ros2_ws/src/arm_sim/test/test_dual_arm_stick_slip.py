@@ -21,6 +21,7 @@ from arm_sim import dual_arm_plant as dap
 from arm_sim import rigid_body
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.friction import JointFriction
+from arm_sim.friction_solve import friction_torques
 from dual_arm_description import robot_model
 
 N = 14
@@ -106,11 +107,9 @@ def test_friction_solve_by_hand(limit, expected, gradient):
     # (orthogonal to P's null direction (0, 1, 1), as the plant makes it)
     coupling = np.array([[2.0, 0.0, 0.0], [0.0, 1.0, -1.0], [0.0, -1.0, 1.0]])
     offset = np.array([2.0, -2.0, 2.0])
-    plant = dap.DualArmPlant.__new__(dap.DualArmPlant)
-    plant.unresolved_friction_solves = 0
     limits = np.full(3, limit)
-    torque = plant._friction_torques(coupling, offset, limits, np.zeros(3),
-                                     np.zeros(3, dtype=bool))
+    torque, resolved = friction_torques(coupling, offset, limits, np.zeros(3),
+                                        np.zeros(3, dtype=bool))
     np.testing.assert_allclose(torque, expected, atol=1e-12)
     np.testing.assert_allclose(coupling @ torque + offset, gradient, atol=1e-12)
-    assert np.all(np.abs(torque) <= limits) and plant.unresolved_friction_solves == 0
+    assert np.all(np.abs(torque) <= limits) and resolved
