@@ -8,6 +8,7 @@ subscribes to its channel (its readers counted through the graph API).
 """
 
 import asyncio
+import contextlib
 import json
 from pathlib import Path
 import socket
@@ -191,8 +192,11 @@ async def _data(connection, count, subscription):
     return received
 
 
-def test_a_topic_is_read_only_while_a_client_subscribes():
-    """Readers follow the clients' subscriptions (the graph API counts them); data flows."""
+@contextlib.contextmanager
+def _bridge_in_process(parameter_period):
+    """A bridge in a context of its own: yields (context, bridge, spin); ``spin(*nodes,
+    unspun=())`` spins the bridge and ``nodes`` in a thread until the block ends. The
+    bridge and every node given are destroyed at the end."""
     import rclpy
     from rclpy.experimental import EventsExecutor
 
@@ -201,10 +205,39 @@ def test_a_topic_is_read_only_while_a_client_subscribes():
 
     context = rclpy.Context()
     rclpy.init(args=['--ros-args', '-p', 'port:=0', '-p', 'discovery_period:=0.1', '-p',
-                     'parameter_period:=0.0'], context=context, domain_id=in_process_domain())
-    stop, spinner, nodes = threading.Event(), None, []
+                     f'parameter_period:={parameter_period}'], context=context,
+               domain_id=in_process_domain())
+    stop, spinners, nodes = threading.Event(), [], []
+
+    def spin(*spun, unspun=()):
+        nodes.extend(spun + tuple(unspun))
+        executor = EventsExecutor(context=context)
+        for node in (bridge,) + spun:
+            executor.add_node(node)
+
+        def loop():
+            while not stop.is_set():
+                executor.spin_once(timeout_sec=0.05)
+        spinners.append(threading.Thread(target=loop))
+        spinners[-1].start()
     try:
         bridge = FoxgloveBridgeNode(context=context)
+        nodes.append(bridge)
+        yield context, bridge, spin
+    finally:
+        stop.set()
+        for spinner in spinners:
+            spinner.join()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def test_a_topic_is_read_only_while_a_client_subscribes():
+    """Readers follow the clients' subscriptions (the graph API counts them); data flows."""
+    import rclpy
+
+    with _bridge_in_process(0.0) as (context, bridge, spin):
         talker = rclpy.create_node('talker', context=context)
         publisher = talker.create_publisher(JointState, TOPIC, 10)
         sent = [0]
@@ -215,17 +248,7 @@ def test_a_topic_is_read_only_while_a_client_subscribes():
                                          name=['joint_1'], position=[0.1 * sent[0]]))
 
         talker.create_timer(0.002, publish)
-        nodes = [bridge, talker]
-        executor = EventsExecutor(context=context)
-        for node in nodes:
-            executor.add_node(node)
-
-        def spin():
-            while not stop.is_set():
-                executor.spin_once(timeout_sec=0.05)
-
-        spinner = threading.Thread(target=spin)
-        spinner.start()
+        spin(talker)
 
         async def client():
             url = f'ws://127.0.0.1:{bridge.port}'
@@ -255,46 +278,20 @@ def test_a_topic_is_read_only_while_a_client_subscribes():
                    'the reader outlived the client')
 
         asyncio.run(client())
-    finally:
-        stop.set()
-        if spinner is not None:
-            spinner.join()
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown(context=context)
 
 
 def test_a_client_on_joint_states_waits_for_the_lockstep_start():
     """Our /joint_states reader never counts among the readers arm_sim waits for."""
     import rclpy
-    from rclpy.experimental import EventsExecutor
 
-    from absmc_bringup.foxglove_bridge import FoxgloveBridgeNode
-    from graph_helpers import in_process_domain
-
-    context = rclpy.Context()
-    rclpy.init(args=['--ros-args', '-p', 'port:=0', '-p', 'discovery_period:=0.1', '-p',
-                     'parameter_period:=0.5'], context=context, domain_id=in_process_domain())
-    stop, spinner, nodes = threading.Event(), None, []
-    try:
-        bridge = FoxgloveBridgeNode(context=context)
+    with _bridge_in_process(0.5) as (context, bridge, spin):
         plant = rclpy.create_node('arm_sim', context=context)  # as arm_sim: waits for one
         plant.declare_parameter('wait_for_subscribers', 1)
         publisher = plant.create_publisher(JointState, '/joint_states', 10)
         plant.create_timer(0.002, lambda: publisher.publish(JointState(name=['joint_1'])))
         # never spun: its subscription, made from the client's thread, is only seen in the graph
         observer = rclpy.create_node('observer', context=context)
-        nodes = [bridge, plant, observer]
-        executor = EventsExecutor(context=context)
-        for node in nodes[:2]:
-            executor.add_node(node)
-
-        def spin():
-            while not stop.is_set():
-                executor.spin_once(timeout_sec=0.05)
-
-        spinner = threading.Thread(target=spin)
-        spinner.start()
+        spin(plant, unspun=(observer,))
 
         async def client():
             url = f'ws://127.0.0.1:{bridge.port}'
@@ -312,13 +309,6 @@ def test_a_client_on_joint_states_waits_for_the_lockstep_start():
                 assert len(_bridge_readers(plant, '/joint_states')) == 1
 
         asyncio.run(client())
-    finally:
-        stop.set()
-        if spinner is not None:
-            spinner.join()
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown(context=context)
 
 
 def test_topic_rates_and_throttle():
