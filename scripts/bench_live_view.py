@@ -51,9 +51,9 @@ RUN = ROOT / 'scripts' / 'run_experiment.sh'
 COMPLETE = re.compile(r'\[([\d.]+)\] \[arm_sim\]: run complete: (\d+) samples, ([\d.]+) s '
                       r'simulated in ([\d.]+) s wall')
 LABELS = {'rtf': 'real-time factor', 'in_time': 'commands in time', 'fresh': 'fresh commands'}
-# Lockstep, processes layout: the plant's first wait for the readers' acknowledgements can
-# time out (Fast DDS's heartbeat period, 3 s by default, is longer than its 2 s); the stall is
-# taken out of the wall time of both kinds (docs/live_view.md).
+# Lockstep, processes layout: a wait for the readers' acknowledgements that times out
+# (a reader gone, see arm_sim_node.ACK_TIMEOUT_S) is a stall taken out of the wall time of
+# both kinds (docs/live_view.md).
 STALL = re.compile(r'did not acknowledge sample \d+ within ([\d.]+) s')
 IN_TIME = re.compile(r'loop statistics: .*command_in_time_ratio ([\d.e+-]+)')
 # foxglove-sdk servers accept foxglove.sdk.v1 (tests/test_foxglove_bridge.py)

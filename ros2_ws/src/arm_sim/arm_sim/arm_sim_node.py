@@ -56,11 +56,15 @@ TOPIC_LOOP_STATISTICS = '/arm_sim/loop_statistics'
 # 20 samples of every topic lost at a real-time factor of 0.29).
 # The first wait is at sample GRAPH_QOS.depth: Fast DDS puts a heartbeat on every sample only
 # once a writer's KEEP_LAST history is full (StatefulWriter::send_heartbeat_piggyback_nts_);
-# before that only its periodic one (3 s, longer than ACK_TIMEOUT_S) asks the readers to
+# before that only its periodic one (every 3 s by default) asks the readers to
 # acknowledge, and an earlier wait timed out. No sample is overwritten before that anyway.
+# ACK_TIMEOUT_S exceeds that periodic heartbeat: a reader descheduled long enough for its
+# transport queue to overflow can lose the last piggybacked heartbeat and then acknowledges
+# only at the next periodic one (a recorder frozen 1 s at sample 0: the run's waits
+# took 3.4-3.5 s in 4 of 4 runs; with 2 s the one at sample 99 timed out in 5 of 6).
 ACK_EVERY = 25
 ACK_FROM = GRAPH_QOS.depth
-ACK_TIMEOUT_S = 2.0
+ACK_TIMEOUT_S = 6.0
 LOOP_STATISTICS_LABELS = (
     'samples', 'mean_rate_hz', 'periods_missed', 'command_in_time_ratio', 'latency_p50_s',
     'latency_p99_s', 'latency_max_s', 'command_age_max_s', 'watchdog_samples', 'rejected_commands')
