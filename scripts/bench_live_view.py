@@ -90,30 +90,42 @@ async def _receive(websockets, port, stop, counts, topics):
         return
     subscribed = set()
     async with connection:
-        while not stop.is_set():
-            try:
-                message = await asyncio.wait_for(connection.recv(), 0.5)
-            except asyncio.TimeoutError:
-                continue
-            except Exception:   # the bridge stopped with the graph
-                return
-            if isinstance(message, bytes):
-                counts['messages'] += 1
-                counts.setdefault('first', time.time())
-                continue
-            message = json.loads(message)
-            if message.get('op') != 'advertise':
-                continue
-            # as an app connecting to a running graph: subscribe once the channel is known
-            await asyncio.sleep(0.2)
-            fresh = [c['id'] for c in message['channels'] if c['id'] not in subscribed
-                     and (topics is None or c['topic'] in topics)]
-            if not fresh:
-                continue
-            subscribed.update(fresh)
-            counts['channels'] = len(subscribed)
-            await connection.send(json.dumps({'op': 'subscribe', 'subscriptions': [
-                {'id': channel, 'channelId': channel} for channel in fresh]}))
+        # No timeout per message (asyncio.wait_for makes a task for each): a watcher
+        # closes the connection once ``stop`` is set.
+        watcher = asyncio.ensure_future(_close_when(stop, connection))
+        try:
+            await _count(connection, counts, topics, subscribed)
+        except Exception:   # the bridge stopped with the graph, or the watcher closed it
+            return
+        finally:
+            watcher.cancel()
+
+
+async def _close_when(stop, connection):
+    while not stop.is_set():
+        await asyncio.sleep(0.2)
+    await connection.close()
+
+
+async def _count(connection, counts, topics, subscribed):
+    async for message in connection:
+        if isinstance(message, bytes):
+            counts['messages'] += 1
+            counts.setdefault('first', time.time())
+            continue
+        message = json.loads(message)
+        if message.get('op') != 'advertise':
+            continue
+        # as an app connecting to a running graph: subscribe once the channel is known
+        await asyncio.sleep(0.2)
+        fresh = [c['id'] for c in message['channels'] if c['id'] not in subscribed
+                 and (topics is None or c['topic'] in topics)]
+        if not fresh:
+            continue
+        subscribed.update(fresh)
+        counts['channels'] = len(subscribed)
+        await connection.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+            {'id': channel, 'channelId': channel} for channel in fresh]}))
 
 
 def _children_cpu_s():
