@@ -1,0 +1,42 @@
+# exp2_disturbance_realistic, the six controllers on one gain set per plant: the frozen
+# realistic dual-arm gains that exp1_circle_realistic evaluates
+# (docs/tuning/eval_exp1_circle_realistic_six.yaml; docs/experiments.md,
+# "exp1_circle_realistic: the six on the fixed plant"). The twin's own absmc, pid_rc and NDO
+# gains are already those (the ideal dual arm's, filters off; tests/test_realistic_six_specs.py);
+# it has no sections for the other four, so their frozen gains are in the set below (copied
+# from exp1_circle_realistic.yaml's sections and the exp1 six spec's adrc set; each
+# controller's cells read only its own keys). Each seed disturbed (the twin) and undisturbed
+# (the baseline of "the right arm unaffected"), recovery to the issue's 0.5 mm, as
+# eval_exp2_disturbance_realistic.yaml. About 40 s of CPU a run (2026-12-17).
+# docs/experiments.md, "exp2_disturbance_realistic: the six on the frozen realistic gains".
+# Seeds 0-4 were run (the time box); seeds: 10 resumes the same directory to seeds 0-9.
+#   ros2 run absmc_bringup sweep docs/tuning/eval_exp2_disturbance_realistic_six.yaml \
+#       --out results/realistic/exp2_disturbance_six --workers 1
+scenario: exp2_disturbance_realistic
+controllers: [absmc, absmc_no_ndo, smc_sign, pid_rc, super_twisting, adrc]
+seeds: 5
+set:
+  experiment.recovery_tolerance: 0.0005
+  absmc_controller.absmc_no_ndo.k1: 531.8531422424202
+  absmc_controller.absmc_no_ndo.k2: 385.2231328191667
+  absmc_controller.absmc_no_ndo.k3: 335.42464660272634
+  absmc_controller.absmc_no_ndo.delta3: 557.2803505088157
+  absmc_controller.absmc_no_ndo.xi3: 0.9298471830974738
+  absmc_controller.smc_sign.k1: 105.12442962693532
+  absmc_controller.smc_sign.k2: 153.73754228912776
+  absmc_controller.smc_sign.k3: 300.96996172274737
+  absmc_controller.smc_sign.delta3: 310.063332750491
+  absmc_controller.super_twisting.k1: 704.747739492113
+  absmc_controller.super_twisting.k2: 383.6042438898696
+  absmc_controller.super_twisting.k3: 87.6571333525303
+  absmc_controller.super_twisting.sta_k1: 18.901399288663892
+  absmc_controller.super_twisting.sta_k2: 1282.4228450721996
+  # joints 1-5 of each arm 264.38, 6-7 175.57 rad/s
+  absmc_controller.adrc.controller_bandwidth: [264.38, 264.38, 264.38, 264.38, 264.38, 175.57,
+                                               175.57, 264.38, 264.38, 264.38, 264.38, 264.38,
+                                               175.57, 175.57]
+  absmc_controller.adrc.observer_bandwidth: 69.18
+  absmc_controller.adrc.current_bandwidth: 673.86
+cases:
+  - {}
+  - {arm_sim.disturbances: []}
