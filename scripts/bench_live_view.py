@@ -21,7 +21,10 @@ ceiling), dated, with the load average.
 the bridge reads only the topics a client subscribes to. The run does not wait for the
 bridge, so the table gives the share of each live run's wall time during which the client
 received data, the client's own CPU time (it runs in this process, on the same cores; not in
-the runs' CPU time) and the load average around each pair.
+the runs' CPU time) and the load average around each pair. A second table gives each of the
+run's processes' CPU time (sampled from /proc; a bridge composed into the recorder's
+process shows as that process's increase, its start-up included) and the summary the 95 %
+t interval of the mean ratio: the target counts as met when that interval lies above 0.9.
 
 Where the graph has a recorder (or a container) on this host, ``--live`` composes the bridge
 into that process (scripts/run_experiment.sh); with ``--no-record`` in the processes layout
@@ -43,6 +46,7 @@ import subprocess
 import sys
 import threading
 import time
+import uuid
 
 import yaml
 
@@ -58,6 +62,9 @@ STALL = re.compile(r'did not acknowledge sample \d+ within ([\d.]+) s')
 IN_TIME = re.compile(r'loop statistics: .*command_in_time_ratio ([\d.e+-]+)')
 # foxglove-sdk servers accept foxglove.sdk.v1 (tests/test_foxglove_bridge.py)
 SUBPROTOCOLS = ['foxglove.websocket.v1', 'foxglove.sdk.v1']
+MARKER = 'BENCH_LIVE_VIEW_RUN'  # in the environment of every process of one run
+# the run's tools before and after the loop, not in its processes' CPU during it
+AROUND_THE_LOOP = ('prepare', 'bag_metrics')
 
 
 def free_port():
@@ -128,6 +135,58 @@ async def _count(connection, counts, topics, subscribed):
             {'id': channel, 'channelId': channel} for channel in fresh]}))
 
 
+class _CpuSampler(threading.Thread):
+    """CPU s (user + system, every thread) of each process whose environment holds
+    ``MARKER=marker``, sampled from /proc every ``period`` s until :meth:`finish`; a
+    process's CPU after its last sample (its exit, at most ``period``) is not counted."""
+
+    def __init__(self, marker, period=0.25):
+        super().__init__(daemon=True)
+        self.needle = f'{MARKER}={marker}'.encode()
+        self.period = period
+        self.seen = {}     # pid -> process name, or None when not the run's
+        self.cpu = {}      # pid -> (name, CPU s at the last sample)
+        self.done = threading.Event()
+
+    def _process_name(self, entry):
+        if self.needle not in (entry / 'environ').read_bytes().split(b'\0'):
+            return None
+        words = (entry / 'cmdline').read_bytes().decode(errors='replace').split('\0')
+        nodes = [w for w in words if '/lib/' in w]
+        if not nodes:   # bash, the ros2 wrapper, setsid
+            return None
+        name = nodes[0].rsplit('/', 1)[1]
+        if '--nodes' in words:
+            name += ' ' + words[words.index('--nodes') + 1]
+        return name
+
+    def run(self):
+        tick = os.sysconf('SC_CLK_TCK')
+        while not self.done.wait(self.period):
+            for entry in Path('/proc').iterdir():
+                if not entry.name.isdigit():
+                    continue
+                pid = int(entry.name)
+                try:
+                    if pid not in self.seen:
+                        self.seen[pid] = self._process_name(entry)
+                    if self.seen[pid] is not None:
+                        fields = (entry / 'stat').read_text().rsplit(')', 1)[1].split()
+                        self.cpu[pid] = (self.seen[pid],
+                                         (int(fields[11]) + int(fields[12])) / tick)
+                except (OSError, IndexError):  # gone meanwhile
+                    self.seen.setdefault(pid, None)
+
+    def finish(self):
+        """Stop; return {process name: CPU s} (processes of one name summed)."""
+        self.done.set()
+        self.join()
+        totals = {}
+        for name, cpu in self.cpu.values():
+            totals[name] = totals.get(name, 0.0) + cpu
+        return totals
+
+
 def _children_cpu_s():
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
     return usage.ru_utime + usage.ru_stime
@@ -155,9 +214,13 @@ def run(scenario, out, live, options):
         thread = threading.Thread(target=lambda: asyncio.run(
             _client(port, stop, counts, options.topics)), daemon=True)
         thread.start()
+    environment[MARKER] = uuid.uuid4().hex
+    sampler = _CpuSampler(environment[MARKER])
+    sampler.start()
     cpu = _children_cpu_s()
     result = subprocess.run(command, env=environment, capture_output=True, text=True)
     cpu = _children_cpu_s() - cpu
+    processes = sampler.finish()
     stop.set()
     if thread is not None:
         thread.join(timeout=10)
@@ -179,7 +242,8 @@ def run(scenario, out, live, options):
         counts['watched'] = min(1.0, max(0.0, (end - counts.get('first', end)) / wall))
     wall -= float(stall.group(1)) if stall else 0.0
     figures = {'rtf': float(found.group(3)) / wall, 'stalled': stall is not None,
-               'in_time': float(in_time.group(1)) if in_time else None, 'fresh': fresh}
+               'in_time': float(in_time.group(1)) if in_time else None, 'fresh': fresh,
+               'processes': processes}
     return figures, counts, cpu
 
 
@@ -190,6 +254,42 @@ def offline_factor(scenario):
     start = time.perf_counter()
     trace = offline.run(loaded)
     return trace.time.size * loaded.sample_period / (time.perf_counter() - start)
+
+
+def _mean_interval(values):
+    """(mean, low, high): the 95 % t interval of the mean; None for fewer than 2 values."""
+    from absmc_analysis.sweep_stats import interval
+    found = interval(values, 0.95)
+    return None if found['low'] is None else (found['mean'], found['low'], found['high'])
+
+
+def _process_table(pairs):
+    """Markdown: each process's CPU s during the runs (median over the pairs), without and
+    with the live view, and the loop's processes in all (the tools before and after the
+    loop left out)."""
+    names = {}
+    for pair in pairs:
+        for kind in ('plain', 'live'):
+            for name in pair[kind][0]['processes']:
+                names.setdefault(name, None)
+    lines = ['| process (CPU s over its life, start-up included; median) | without | '
+             'with --live + client |',
+             '|---|---|---|']
+
+    def median(kind, pick):
+        return statistics.median(pick(p[kind][0]['processes']) for p in pairs)
+    for name in names:
+        cells = [median(kind, lambda processes: processes.get(name, 0.0))
+                 for kind in ('plain', 'live')]
+        lines.append(f'| {name} | {cells[0]:.2f} | {cells[1]:.2f} |')
+
+    def loop(processes):
+        return sum(cpu for name, cpu in processes.items() if name not in AROUND_THE_LOOP)
+    ratios = [loop(p['live'][0]['processes']) / loop(p['plain'][0]['processes'])
+              for p in pairs]
+    lines.append(f'| the loop\'s processes in all | {median("plain", loop):.2f} | '
+                 f'{median("live", loop):.2f} (median ratio {statistics.median(ratios):.3f}) |')
+    return '\n'.join(lines)
 
 
 def _median_range(values):
@@ -274,6 +374,13 @@ def main(argv=None):
                        f'runs of the same kind differ by up to {100 * spread:.0f} %')
         if column == figure:
             resolved = max(ratios) - min(ratios) < 0.10
+    ratios = [p['live'][0][figure] / p['plain'][0][figure] for p in pairs]
+    interval = _mean_interval(ratios)
+    if interval is not None:
+        summary.append(f'{LABELS[figure]} with / without: mean {interval[0]:.3f}, 95 % '
+                       f'interval [{interval[1]:.3f}, {interval[2]:.3f}] (t, {len(pairs)} '
+                       'pairs)')
+    print('\n' + _process_table(pairs))
     cpu_ratios = [p['live'][2] / p['plain'][2] for p in pairs]
     stalled = sum(p[kind][0]['stalled'] for p in pairs for kind in ('plain', 'live'))
     if stalled:
@@ -282,12 +389,14 @@ def main(argv=None):
     print('\n' + '; '.join(summary) + f'. CPU time with / without: median '
           f'{_median_range(cpu_ratios)}. Offline runner (ceiling) real-time factor '
           f'{ceiling:.2f} on the same scenario.')
-    if len(pairs) < 2:
+    if interval is None:
         print('One pair: no spread to judge the noise by.')
     else:
         print('The pairs resolve a 10 % loss.' if resolved else
               'The spread of the ratios is 10 % or more: the noise of this machine exceeds '
               'the resolution the 10 % target needs.')
+        print(f'Target (under 10 % loss): {"met" if interval[1] >= 0.9 else "not shown"}: '
+              f'the 95 % interval of the mean ratio starts at {interval[1]:.3f}.')
     return 0
 
 
