@@ -4,7 +4,7 @@ friction_torques skips the lstsq that would only confirm the working set's minim
 full step (decided from a bound on the block's singular values) and calls numpy's gelsd
 gufunc directly: every realistic dual-arm figure depends on it taking the same path with
 the same floating-point operations as the method solved at every iteration, which
-_reference below is (the solver as it was before 2026-12-17, verbatim but for names).
+_reference below is (the solver of commit 3fc944c, its statements verbatim).
 """
 
 import warnings
