@@ -32,6 +32,24 @@ FRICTION_STEP_FLOOR = 1e-12
 FRICTION_ITERATIONS = 200
 
 
+def _gufunc_agrees():
+    """Whether the private gufunc is there and gives np.linalg.lstsq's result on a small
+    rank-deficient case (another numpy may name or shape it differently)."""
+    if _GUFUNC is None:
+        return False
+    block = np.array([[2.0, 1.0, 0.0], [1.0, 3.0, 1.0], [0.0, 1.0, 4.0]])
+    block = np.vstack([block, block[0] + block[1]])[[0, 1, 3]]  # rows dependent
+    rhs = np.array([1.0, -2.0, 0.5])
+    try:
+        solution, _, _, sigma = _GUFUNC(block, rhs[:, np.newaxis], DEPENDENT_ROWS_RCOND,
+                                        signature='ddd->ddid')
+    except (TypeError, ValueError):
+        return False
+    expected = np.linalg.lstsq(block, rhs, rcond=DEPENDENT_ROWS_RCOND)
+    return (np.array_equal(solution[:, 0], expected[0])
+            and np.array_equal(sigma, expected[3]))
+
+
 def _lstsq(block, rhs):
     """np.linalg.lstsq(block, rhs, rcond=DEPENDENT_ROWS_RCOND) for a square block.
 
@@ -75,6 +93,10 @@ def _negligible(block, rhs, smallest, tolerance, floor):
     step = 2.0 * np.sqrt(rhs.size) * largest / smallest
     residual = 2.0 * (largest + np.abs(block).sum(axis=1).max() * step)
     return bool(step <= floor and residual <= tolerance)
+
+
+if not _gufunc_agrees():
+    _GUFUNC = None
 
 
 def friction_torques(coupling, offset, limit, start, fixed):
