@@ -4,11 +4,11 @@
 # nominal |D3| = 4 V / L = 4000 A/s; d3 = 4 sin t V (nominal) and 12 sin t V (3x: |D3| =
 # 12000 A/s, beyond the fixed gain), fixed or adapted. The adaptive law's rate, leakage,
 # dead zone and bounds are set by hand (not tuned): gamma 20000 1/s^2, sigma 0.5 1/s,
-# eps 0.2 A, Delta3 in [1, 30000] A/s. Seeds 0-4.
+# eps 0.2 A, Delta3 in [1, 30000] A/s. Seeds 0-9.
 #   ros2 run absmc_bringup sweep docs/tuning/adaptive_paper_sim_realistic.yaml --out results/realistic/adaptive
 scenario: ../../ros2_ws/src/absmc_bringup/scenarios/paper_sim_realistic.yaml
 controllers: [absmc]
-seeds: 5
+seeds: 10
 set:
   ndo_observer.gain_d3: 0.0
   absmc_controller.absmc.k1: 106.5881384685323
