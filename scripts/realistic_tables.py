@@ -97,6 +97,38 @@ def ratio(a_rows, b_rows, metric):
             f'{math.exp(stats["high"]):.3g}] ({stats["n"]} seeds)')
 
 
+def cell_rows(directory):
+    """The ok cells of a sweep's results directory as rows for :func:`metric_cell` and
+    :func:`ratio`, read from ``cells/*/cell.json`` and metrics.json (a cell run under an
+    earlier hash of the same settings counts too, which results.csv would not list).
+
+    Returns
+    -------
+    list of dict
+        Per ok cell, in path order: ``per_arm.<arm>.<metric>`` and ``box.<metric>`` from
+        metrics.json; ``controller``, ``seed``, ``overrides`` (cell.json), ``status`` 'ok',
+        ``valid`` (metrics.json validity), ``tv`` (the worst joint's ``tv_u_per_s``, V/s)
+        and ``directory`` (the cell's, a Path).
+    """
+    import json
+    from pathlib import Path
+    rows = []
+    for path in sorted(Path(directory).glob('cells/*/cell.json')):
+        cell = json.loads(path.read_text())
+        if cell['status'] != 'ok':
+            continue
+        metrics = json.loads((path.parent / 'metrics.json').read_text())
+        row = {f'per_arm.{arm}.{key}': value for arm, values in metrics['per_arm'].items()
+               for key, value in values.items()}
+        row.update({f'box.{key}': value for key, value in (metrics.get('box') or {}).items()})
+        row.update(controller=cell['controller'], seed=cell['seed'],
+                   overrides=cell['overrides'], status='ok', valid=metrics['validity']['ok'],
+                   tv=max(joint['tv_u_per_s'] for joint in metrics['per_joint'].values()),
+                   directory=path.parent)
+        rows.append(row)
+    return rows
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('tables', nargs='+', help='results.csv of sweeps')

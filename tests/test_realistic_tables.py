@@ -56,3 +56,20 @@ def test_an_unknown_column_is_refused_on_one_line(table, capsys):
     assert load_script().main([str(table), '--metric', 'per_arm.left.nothing']) == 2
     assert capsys.readouterr().err == \
         f"realistic_tables: {table}: no column 'per_arm.left.nothing'\n"
+
+
+def test_cell_rows_flattens_the_ok_cells(tmp_path):
+    import json
+    for name, status, seed in (('a', 'ok', 0), ('b', 'failed', 1)):
+        cell = tmp_path / 'cells' / name
+        cell.mkdir(parents=True)
+        (cell / 'cell.json').write_text(json.dumps(
+            {'status': status, 'controller': 'absmc', 'seed': seed, 'overrides': {'x': 1}}))
+        (cell / 'metrics.json').write_text(json.dumps(
+            {'per_arm': {'left': {'ee_rms_error_m': 1e-4}}, 'box': {'share_max': 0.6},
+             'validity': {'ok': True},
+             'per_joint': {'j1': {'tv_u_per_s': 3.0}, 'j2': {'tv_u_per_s': 7.0}}}))
+    rows = load_script().cell_rows(tmp_path)
+    assert rows == [{'per_arm.left.ee_rms_error_m': 1e-4, 'box.share_max': 0.6,
+                     'controller': 'absmc', 'seed': 0, 'overrides': {'x': 1}, 'status': 'ok',
+                     'valid': True, 'tv': 7.0, 'directory': tmp_path / 'cells' / 'a'}]

@@ -13,7 +13,6 @@ ratios of the EE RMS errors to ABSMC + NDO's (geometric mean of the per-seed rat
 figures of docs/experiments.md, "exp1_circle_realistic: the six on the fixed plant".
 """
 
-import json
 from pathlib import Path
 import sys
 
@@ -28,18 +27,13 @@ METRICS = tuple(f'per_arm.{arm}.ee_{kind}_error_m' for kind in ('rms', 'max')
 def read_cells(directory):
     """{(controller, seed): row} of the ok cells; a duplicate must equal its first."""
     cells = {}
-    for path in sorted(Path(directory).glob('cells/*/cell.json')):
-        cell = json.loads(path.read_text())
-        if cell['status'] != 'ok':
-            continue
-        metrics = json.loads((path.parent / 'metrics.json').read_text())
-        row = {f'per_arm.{arm}.{key}': value for arm, values in metrics['per_arm'].items()
-               for key, value in values.items()}
-        row.update(seed=cell['seed'], status=cell['status'],
-                   tv=max(joint['tv_u_per_s'] for joint in metrics['per_joint'].values()))
-        key = (cell['controller'], cell['seed'])
-        if cells.setdefault(key, row) != row:
-            raise SystemExit(f'exp1_circle_realistic_six_table: {path.parent}: '
+    for row in realistic_tables.cell_rows(directory):
+        key = (row['controller'], row['seed'])
+        # the metrics; a cell under an earlier hash has other overrides and directory
+        compared = {k: v for k, v in row.items() if k not in ('directory', 'overrides')}
+        first = cells.setdefault(key, compared)
+        if first != compared:
+            raise SystemExit(f'exp1_circle_realistic_six_table: {row["directory"]}: '
                              f'{key[0]} seed {key[1]} differs from an earlier cell of it')
     return cells
 
