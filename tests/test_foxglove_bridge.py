@@ -155,7 +155,10 @@ def test_a_foxglove_client_sees_the_lockstep_run_which_is_unchanged(tmp_path, la
     np.testing.assert_allclose(trace.command, reference.command, rtol=0, atol=1e-9)
     freshness = json.loads((out / 'metrics.json').read_text())['command_freshness']
     assert freshness['fresh'] == freshness['samples'] == 7999, freshness
-    assert 'advertising /joint_states' in (out / 'logs' / f'{log}.log').read_text()
+    log_text = (out / 'logs' / f'{log}.log').read_text()
+    assert 'advertising /joint_states' in log_text
+    # composed with the recorder in both layouts: the recorded topic comes from its callback
+    assert "reading /joint_states from the recorder's callback" in log_text
     assert not (out / 'logs' / 'foxglove_bridge.log').exists()
 
 
@@ -193,26 +196,27 @@ async def _data(connection, count, subscription):
 
 
 @contextlib.contextmanager
-def _bridge_in_process(parameter_period):
+def _bridge_in_process(parameter_period, recorder_topics=None, bag=None):
     """A bridge in a context of its own: yields (context, bridge, spin); ``spin(*nodes,
     unspun=())`` spins the bridge and ``nodes`` in a thread until the block ends. The
-    bridge and every node given are destroyed at the end."""
+    bridge and every node given are destroyed at the end. With ``recorder_topics``, a
+    recorder of those topics into ``bag`` is made first, spun with the bridge and given to
+    it, as graph_container composes them."""
     import rclpy
+    from rclpy.parameter import Parameter
     from rclpy.experimental import EventsExecutor
 
     from absmc_bringup.foxglove_bridge import FoxgloveBridgeNode
     from graph_helpers import in_process_domain
 
     context = rclpy.Context()
-    rclpy.init(args=['--ros-args', '-p', 'port:=0', '-p', 'discovery_period:=0.1', '-p',
-                     f'parameter_period:={parameter_period}'], context=context,
-               domain_id=in_process_domain())
+    rclpy.init(context=context, domain_id=in_process_domain())
     stop, spinners, nodes = threading.Event(), [], []
 
     def spin(*spun, unspun=()):
         nodes.extend(spun + tuple(unspun))
         executor = EventsExecutor(context=context)
-        for node in (bridge,) + spun:
+        for node in (bridge,) + spun + ((recorder,) if recorder is not None else ()):
             executor.add_node(node)
 
         def loop():
@@ -220,8 +224,17 @@ def _bridge_in_process(parameter_period):
                 executor.spin_once(timeout_sec=0.05)
         spinners.append(threading.Thread(target=loop))
         spinners[-1].start()
+    recorder = None
     try:
-        bridge = FoxgloveBridgeNode(context=context)
+        if recorder_topics is not None:
+            from absmc_bringup.recorder_node import RecorderNode
+            recorder = RecorderNode(context=context, parameter_overrides=[
+                Parameter('topics', value=recorder_topics),
+                Parameter('output', value=str(bag))])
+            nodes.append(recorder)
+        bridge = FoxgloveBridgeNode(context=context, recorder=recorder, parameter_overrides=[
+            Parameter('port', value=0), Parameter('discovery_period', value=0.1),
+            Parameter('parameter_period', value=float(parameter_period))])
         nodes.append(bridge)
         yield context, bridge, spin
     finally:
@@ -276,6 +289,58 @@ def test_a_topic_is_read_only_while_a_client_subscribes():
                 assert len(_bridge_readers(talker, TOPIC)) == 1
             _until(lambda: not _bridge_readers(talker, TOPIC),
                    'the reader outlived the client')
+
+        asyncio.run(client())
+
+
+def test_with_the_recorder_a_recorded_topic_is_tapped_not_read(tmp_path):
+    """Composed with the recorder, the bridge forwards what the recorder receives and makes
+    no reader of its own for it; a topic the recorder does not record gets a reader."""
+    import rclpy
+
+    other = '/bridge_test/other'
+    with _bridge_in_process(0.0, [TOPIC], tmp_path / 'bag') as (context, bridge, spin):
+        talker = rclpy.create_node('talker', context=context)
+        publishers = {topic: talker.create_publisher(JointState, topic, 10)
+                      for topic in (TOPIC, other)}
+        sent = [0]
+
+        def publish():
+            sent[0] += 1
+            for publisher in publishers.values():
+                publisher.publish(JointState(header=Header(stamp=Time(nanosec=sent[0])),
+                                             name=['joint_1'], position=[0.1 * sent[0]]))
+
+        talker.create_timer(0.002, publish)
+        spin(talker)
+
+        async def client():
+            url = f'ws://127.0.0.1:{bridge.port}'
+            async with websockets.connect(url, subprotocols=SUBPROTOCOLS) as connection:
+                channels = {}
+                while not {TOPIC, other} <= set(channels):
+                    message = json.loads(await asyncio.wait_for(connection.recv(), 30))
+                    if message['op'] == 'advertise':
+                        channels.update({c['topic']: c['id'] for c in message['channels']})
+                await connection.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                    {'id': 3, 'channelId': channels[TOPIC]}]}))
+                received = await _data(connection, 10, 3)
+                stamps = [deserialize_message(data[13:], JointState).header.stamp.nanosec
+                          for data in received]
+                assert np.all(np.diff(stamps) > 0), stamps
+                # the recorder's subscription is the only one: no reader of the bridge's
+                assert _bridge_readers(talker, TOPIC) == []
+                assert [info.node_name for info in
+                        talker.get_subscriptions_info_by_topic(TOPIC)] == ['recorder']
+                assert bridge.forwarded[TOPIC].tapped
+                await connection.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                    {'id': 4, 'channelId': channels[other]}]}))
+                await _data(connection, 3, 4)
+                assert len(_bridge_readers(talker, other)) == 1
+                await connection.send(json.dumps({'op': 'unsubscribe',
+                                                  'subscriptionIds': [3]}))
+                await asyncio.to_thread(_until, lambda: not bridge.forwarded[TOPIC].read,
+                                        'the tap outlived the unsubscription')
 
         asyncio.run(client())
 

@@ -22,10 +22,14 @@ call per message: a steady timer takes the newest message of each read topic tha
 most ``max_rate`` Hz, or the topic's entry in ``topic_rates``); the messages in between are
 overwritten in the reader's one-deep history, never copied to Python. So the 1 kHz loop pays
 one more best-effort delivery per message of a watched topic, and this process a few hundred
-takes per second, whatever the loop's rate. The log time of a forwarded message is the wall
-time it was taken; docs/foxglove_layout.json plots over it (receive time). The run does not
-wait for the bridge; a client's /joint_states subscription is served once the lockstep start
-can no longer count our reader among those it waits for (:meth:`_start_is_safe`).
+takes per second, whatever the loop's rate. Composed with the recorder (graph_container
+``--nodes recorder,foxglove_bridge``, as ``--live`` runs it), the bridge reads the topics the
+recorder records from the recorder's own callbacks instead (RecorderNode.tap: the newest
+message's bytes kept, one assignment per message), so those cost no reader at all. The log
+time of a forwarded message is the wall time it was taken; docs/foxglove_layout.json plots
+over it (receive time). The run does not wait for the bridge; a client's /joint_states
+subscription is served once the lockstep start can no longer count our reader among those
+it waits for (:meth:`_start_is_safe`; a tapped /joint_states has no reader to count).
 
 Seen with foxglove-sdk 0.30.3 on a loaded machine: a subscription that a client sends within
 moments of a channel's advertisement can reach the server before the channel does ("attempted
@@ -83,13 +87,23 @@ READER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 
 
 class _Forwarded:
-    __slots__ = ('channel', 'message_class', 'subscription', 'throttle')
+    __slots__ = ('channel', 'message_class', 'subscription', 'tapped', 'latest', 'throttle')
 
     def __init__(self, channel, message_class, throttle):
         self.channel = channel
         self.message_class = message_class
         self.subscription = None  # while no client subscribes to the channel
+        self.tapped = False  # read through the recorder's tap instead of a reader
+        self.latest = None  # the newest tapped message not yet forwarded
         self.throttle = throttle
+
+    @property
+    def read(self):
+        return self.subscription is not None or self.tapped
+
+    def keep(self, data):
+        # the recorder's sink: once per message, so nothing but an assignment
+        self.latest = data
 
 
 class _Listener(foxglove.websocket.ServerListener):
@@ -141,19 +155,28 @@ class _Listener(foxglove.websocket.ServerListener):
 class FoxgloveBridgeNode(Node):
     """Serve the graph's topics to Foxglove clients; see the module docstring.
 
+    Parameters
+    ----------
+    recorder : absmc_bringup.recorder_node.RecorderNode, optional
+        A recorder in the same process and executor: the topics it records are read from
+        its callbacks (its ``tap``), the others by readers of the bridge's own.
+    **kwargs
+        Passed to rclpy.node.Node.
+
     Attributes
     ----------
     forwarded : dict
         Topic -> what forwards it (channel, message class, subscription or None while no
-        client subscribes to the channel, throttle).
+        client subscribes to the channel or while it is tapped from the recorder, throttle).
     parameters : dict
         '/node.parameter' -> value, as last read.
     port : int
         The port the server listens on.
     """
 
-    def __init__(self, **kwargs):
+    def __init__(self, recorder=None, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
+        self._recorder = recorder
         values = declare_parameters(self, PARAMETERS)
         self.rates = topic_rates(values['topic_rates'], values['max_rate'])
         self.default_rate = values['max_rate']
@@ -233,18 +256,27 @@ class FoxgloveBridgeNode(Node):
             return
         again = not watched <= set(self.forwarded)
         for topic, forwarded in self.forwarded.items():
-            if topic in watched and forwarded.subscription is None:
+            if topic in watched and not forwarded.read:
+                if self._recorder is not None and self._recorder.tap(topic, forwarded.keep):
+                    forwarded.tapped = True
+                    self.get_logger().info(f"reading {topic} from the recorder's callback "
+                                           '(a client subscribed)')
+                    continue
                 if topic == graph.TOPIC_JOINT_STATES and not self._start_is_safe():
                     again = True
                     continue
                 forwarded.subscription = self._readers.create_subscription(
                     forwarded.message_class, topic, lambda _: None, READER_QOS, raw=True)
                 self.get_logger().info(f'reading {topic} (a client subscribed)')
-            elif topic not in watched and forwarded.subscription is not None:
-                self._readers.destroy_subscription(forwarded.subscription)
-                forwarded.subscription = None
+            elif topic not in watched and forwarded.read:
+                if forwarded.tapped:
+                    self._recorder.tap(topic, None)
+                    forwarded.tapped, forwarded.latest = False, None
+                else:
+                    self._readers.destroy_subscription(forwarded.subscription)
+                    forwarded.subscription = None
                 self.get_logger().info(f'no longer reading {topic} (no client subscribed)')
-        if any(forwarded.subscription is not None for forwarded in self.forwarded.values()):
+        if any(forwarded.read for forwarded in self.forwarded.values()):
             if self._poll_timer.is_canceled():
                 self._poll_timer.reset()
         elif not self._poll_timer.is_canceled():
@@ -278,13 +310,17 @@ class FoxgloveBridgeNode(Node):
         self._follow_clients()
         now = time.monotonic_ns()
         for forwarded in self.forwarded.values():
-            subscription = forwarded.subscription
-            if subscription is None or not forwarded.throttle.due(now):
+            if not forwarded.read or not forwarded.throttle.due(now):
                 continue
-            with subscription.handle:
-                taken = subscription.handle.take_message(subscription.msg_type, True)
-            if taken is not None:
-                forwarded.channel.log(taken[0], log_time=time.time_ns())
+            subscription = forwarded.subscription
+            if subscription is None:
+                data, forwarded.latest = forwarded.latest, None
+            else:
+                with subscription.handle:
+                    taken = subscription.handle.take_message(subscription.msg_type, True)
+                data = taken[0] if taken is not None else None
+            if data is not None:
+                forwarded.channel.log(data, log_time=time.time_ns())
 
     # --- parameters ----------------------------------------------------------------------
     def _read_parameters(self, new_only=False):

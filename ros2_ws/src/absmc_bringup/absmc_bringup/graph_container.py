@@ -21,6 +21,8 @@ The Foxglove bridge (``foxglove_bridge``, docs/live_view.md) can join too, as fo
 is composed in ROS 2: its readers then share the process's DDS participant, so a publisher
 sends each message once to this process whatever the number of its readers here, and no
 extra process is woken per message (scripts/bench_live_view.py measures the difference).
+With the recorder in the same container the bridge needs no readers for the recorded
+topics: it takes their messages from the recorder's callbacks (RecorderNode.tap).
 """
 
 import argparse
@@ -68,7 +70,23 @@ def main(argv=None):
                      'from: ' + ', '.join(NODE_NAMES))
     classes = _node_classes()
     factories = [classes[name] for name in sorted(names, key=NODE_NAMES.index)]
+    if graph.NODE_RECORDER in names and BRIDGE in names:
+        factories = _bridge_on_recorder(factories, classes)
     return run_nodes(factories, argv, 'graph_container')
+
+
+def _bridge_on_recorder(factories, classes):
+    """The factories with the bridge given the recorder (created before it: NODE_NAMES)."""
+    made = {}
+
+    def recorder():
+        made['recorder'] = classes[graph.NODE_RECORDER]()
+        return made['recorder']
+
+    def bridge():
+        return classes[BRIDGE](recorder=made['recorder'])
+    swap = {classes[graph.NODE_RECORDER]: recorder, classes[BRIDGE]: bridge}
+    return [swap.get(factory, factory) for factory in factories]
 
 
 if __name__ == '__main__':

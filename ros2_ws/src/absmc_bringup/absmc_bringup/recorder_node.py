@@ -187,6 +187,7 @@ class RecorderNode(Node):
         self._values = values
         self._recorded = {}
         self._subscribed_at = {}
+        self._sinks = {}
         self._warned_types = set()
         self._announced = False
         output = values['output'] or time.strftime('recording_%Y%m%d-%H%M%S')
@@ -277,6 +278,36 @@ class RecorderNode(Node):
         """Subscribe to nothing more."""
         self._discovery.cancel()
 
+    def tap(self, topic, sink):
+        """Hand each message of ``topic`` to ``sink`` too, or stop (``sink`` None).
+
+        What a node composed with the recorder (the Foxglove bridge) uses instead of DDS
+        readers of its own: ``sink(data)`` is called in the recorder's callback with the
+        message's CDR bytes (the object that is written), after it is written or kept for
+        the batch, so it must be quick and must not raise. Messages arrive only once the
+        recorder subscribes to the topic.
+
+        Parameters
+        ----------
+        topic : str
+            A fully qualified topic name.
+        sink : callable or None
+            ``sink(data: bytes)``; None removes the topic's sink.
+
+        Returns
+        -------
+        bool
+            Whether the recorder records (or will record) ``topic``; when False, nothing is
+            tapped.
+        """
+        if topic not in self._recorded and topic not in self._pending:
+            return False
+        if sink is None:
+            self._sinks.pop(topic, None)
+        else:
+            self._sinks[topic] = sink
+        return True
+
     # --- messages --------------------------------------------------------------------
     def _now_ns(self):
         return self.get_clock().now().nanoseconds
@@ -285,6 +316,7 @@ class RecorderNode(Node):
         write = self.recording.write
         now_ns = self._now_ns
         monotonic = time.monotonic
+        sinks, topic = self._sinks, handle.topic
         if self._batch_topic is not None:
             log_time = self.recording.log_time
             batch = self._batch
@@ -297,6 +329,9 @@ class RecorderNode(Node):
                 if flush or len(batch) >= MAX_BATCH:
                     self.flush()
                 self.last_receive = monotonic()
+                sink = sinks.get(topic)
+                if sink is not None:
+                    sink(data)
             return on_batched_message
 
         def on_message(data):
@@ -307,6 +342,9 @@ class RecorderNode(Node):
             except Exception as error:  # disk full, closed bag: stop, keep what is written
                 self._fail(f'writing {handle.topic} failed: {error}')
             self.last_receive = monotonic()
+            sink = sinks.get(topic)
+            if sink is not None:
+                sink(data)
         return on_message
 
     def flush(self):
