@@ -246,21 +246,29 @@ def _bridge_in_process(parameter_period, recorder_topics=None, bag=None):
         rclpy.try_shutdown(context=context)
 
 
-def test_a_topic_is_read_only_while_a_client_subscribes():
-    """Readers follow the clients' subscriptions (the graph API counts them); data flows."""
+def _talker(context, topics):
+    """A node publishing, every 2 ms, a JointState on each of ``topics`` stamped with its
+    count (nanoseconds)."""
     import rclpy
 
-    with _bridge_in_process(0.0) as (context, bridge, spin):
-        talker = rclpy.create_node('talker', context=context)
-        publisher = talker.create_publisher(JointState, TOPIC, 10)
-        sent = [0]
+    talker = rclpy.create_node('talker', context=context)
+    publishers = [talker.create_publisher(JointState, topic, 10) for topic in topics]
+    sent = [0]
 
-        def publish():
-            sent[0] += 1
+    def publish():
+        sent[0] += 1
+        for publisher in publishers:
             publisher.publish(JointState(header=Header(stamp=Time(nanosec=sent[0])),
                                          name=['joint_1'], position=[0.1 * sent[0]]))
 
-        talker.create_timer(0.002, publish)
+    talker.create_timer(0.002, publish)
+    return talker
+
+
+def test_a_topic_is_read_only_while_a_client_subscribes():
+    """Readers follow the clients' subscriptions (the graph API counts them); data flows."""
+    with _bridge_in_process(0.0) as (context, bridge, spin):
+        talker = _talker(context, [TOPIC])
         spin(talker)
 
         async def client():
@@ -296,22 +304,9 @@ def test_a_topic_is_read_only_while_a_client_subscribes():
 def test_with_the_recorder_a_recorded_topic_is_tapped_not_read(tmp_path):
     """Composed with the recorder, the bridge forwards what the recorder receives and makes
     no reader of its own for it; a topic the recorder does not record gets a reader."""
-    import rclpy
-
     other = '/bridge_test/other'
     with _bridge_in_process(0.0, [TOPIC], tmp_path / 'bag') as (context, bridge, spin):
-        talker = rclpy.create_node('talker', context=context)
-        publishers = {topic: talker.create_publisher(JointState, topic, 10)
-                      for topic in (TOPIC, other)}
-        sent = [0]
-
-        def publish():
-            sent[0] += 1
-            for publisher in publishers.values():
-                publisher.publish(JointState(header=Header(stamp=Time(nanosec=sent[0])),
-                                             name=['joint_1'], position=[0.1 * sent[0]]))
-
-        talker.create_timer(0.002, publish)
+        talker = _talker(context, [TOPIC, other])
         spin(talker)
 
         async def client():
