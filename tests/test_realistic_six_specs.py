@@ -90,3 +90,24 @@ def test_the_twins_alone_lack_the_four_frozen_gains(reference):
     for kind in ('absmc_no_ndo', 'smc_sign', 'super_twisting', 'adrc'):
         assert _differences(controller, expected, f'{kind}.') != [], kind
     assert _differences(controller, expected, 'absmc.') == []
+
+
+def test_the_delay0_spec_changes_only_the_sensor_delay():
+    # docs/tuning/eval_exp1_circle_realistic_delay0.yaml: the six spec's plant and gains for
+    # ABSMC + NDO and PID + RC, with the sensors' one-sample delay removed, nothing else
+    spec = read_spec(TUNING / 'eval_exp1_circle_realistic_delay0.yaml')
+    six = read_spec(TUNING / 'eval_exp1_circle_realistic_six.yaml')
+    assert spec['scenario'] == six['scenario'] and spec['seeds'] == six['seeds']
+    assert spec['controllers'] == ['absmc', 'pid_rc']
+    assert spec['set'] == {'realism.arm_sim.sensor.delay': 0}
+    path = find_scenario(spec['scenario'])
+    delayed = Scenario(path, read_parameter_file(path), seed=3)
+    sections = read_parameter_file(path)
+    for section, values in nested_overrides(spec['set'], '').items():
+        sections.setdefault(section, {}).update(values)
+    undelayed = Scenario(path, sections, seed=3)
+    assert delayed.nodes[graph.NODE_ARM_SIM]['sensor.delay'] == 1
+    assert undelayed.nodes[graph.NODE_ARM_SIM]['sensor.delay'] == 0
+    for node, values in delayed.nodes.items():
+        changed = [k for k in values if not _same(values[k], undelayed.nodes[node][k])]
+        assert changed == (['sensor.delay'] if node == graph.NODE_ARM_SIM else []), node
