@@ -129,6 +129,34 @@ def cell_rows(directory):
     return rows
 
 
+def trace_paths(names, program):
+    """The trace.npz files named, a directory standing for its sweep's ``cells/*/trace.npz``.
+
+    Raises
+    ------
+    SystemExit
+        With code 2 and a one-line message naming ``program`` when there is none.
+    """
+    from pathlib import Path
+    paths = []
+    for name in names:
+        path = Path(name)
+        if not path.exists():
+            print(f'{program}: {name}: no such file or directory', file=sys.stderr)
+            raise SystemExit(2)
+        paths += sorted(path.glob('cells/*/trace.npz')) if path.is_dir() else [path]
+    if not paths:
+        print(f'{program}: no trace.npz given or found in {list(names)}', file=sys.stderr)
+        raise SystemExit(2)
+    return paths
+
+
+def rms(values):
+    """The root mean square of an array (float)."""
+    import numpy as np
+    return float(np.sqrt(np.mean(np.asarray(values) ** 2)))
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('tables', nargs='+', help='results.csv of sweeps')

@@ -73,3 +73,23 @@ def test_cell_rows_flattens_the_ok_cells(tmp_path):
     assert rows == [{'per_arm.left.ee_rms_error_m': 1e-4, 'box.share_max': 0.6,
                      'controller': 'absmc', 'seed': 0, 'overrides': {'x': 1}, 'status': 'ok',
                      'valid': True, 'tv': 7.0, 'directory': tmp_path / 'cells' / 'a'}]
+
+
+def test_trace_paths_and_rms(tmp_path, capsys):
+    tables = load_script()
+    for cell in ('b', 'a'):
+        (tmp_path / 'sweep' / 'cells' / cell).mkdir(parents=True)
+        (tmp_path / 'sweep' / 'cells' / cell / 'trace.npz').write_bytes(b'')
+    single = tmp_path / 'one.npz'
+    single.write_bytes(b'')
+    assert tables.trace_paths([tmp_path / 'sweep', single], 'p') == [
+        tmp_path / 'sweep' / 'cells' / 'a' / 'trace.npz',
+        tmp_path / 'sweep' / 'cells' / 'b' / 'trace.npz', single]
+    for names, message in (([tmp_path / 'missing'], 'no such file or directory'),
+                           ([tmp_path / 'sweep' / 'cells'], 'no trace.npz given or found')):
+        with pytest.raises(SystemExit) as stop:
+            tables.trace_paths(names, 'p')
+        assert stop.value.code == 2
+        error = capsys.readouterr().err
+        assert error.startswith('p: ') and message in error and error.count('\n') == 1
+    assert tables.rms([3.0, -4.0, 0.0, 0.0]) == 2.5

@@ -28,13 +28,12 @@ import numpy as np
 
 from trajectory_gen.kinematics import DualArmKinematics
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'scripts'))
+from realistic_tables import rms, trace_paths  # noqa: E402,I100 - a script, not a package
+
 SIDES = ('left', 'right')
 PER_ARM = 7
 WINDOW_START = 1.0
-
-
-def _rms(values):
-    return float(np.sqrt(np.mean(values ** 2)))
 
 
 def decompose(trace, kinematics):
@@ -45,25 +44,19 @@ def decompose(trace, kinematics):
     parts = {name: [] for name in ('ee', 'ahead', 'delay', 'quant')}
     for a, side in enumerate(SIDES):
         joints = slice(a * PER_ARM, (a + 1) * PER_ARM)
-        parts['ee'].append(_rms(np.linalg.norm(p[:-1, a] - ref[:-1, a], axis=1)[in_window]))
-        parts['ahead'].append(_rms(np.linalg.norm(p[:-1, a] - ref[1:, a], axis=1)[in_window]))
-        parts['delay'].append(_rms(np.linalg.norm(ref[1:, a] - ref[:-1, a],
-                                                  axis=1)[in_window]))
+        parts['ee'].append(rms(np.linalg.norm(p[:-1, a] - ref[:-1, a], axis=1)[in_window]))
+        parts['ahead'].append(rms(np.linalg.norm(p[:-1, a] - ref[1:, a], axis=1)[in_window]))
+        parts['delay'].append(rms(np.linalg.norm(ref[1:, a] - ref[:-1, a],
+                                                 axis=1)[in_window]))
         steps = np.flatnonzero(in_window)
         quant = [kinematics.forward(side, measured[k + 1, joints])[0]
                  - kinematics.forward(side, q[k, joints])[0] for k in steps]
-        parts['quant'].append(_rms(np.linalg.norm(np.array(quant), axis=1)))
+        parts['quant'].append(rms(np.linalg.norm(np.array(quant), axis=1)))
     return parts
 
 
 def main(argv):
-    paths = []
-    for name in argv:
-        path = Path(name)
-        paths += sorted(path.glob('cells/*/trace.npz')) if path.is_dir() else [path]
-    if not paths:
-        print('dual_arm_realistic_floor: no trace.npz given or found', file=sys.stderr)
-        return 2
+    paths = trace_paths(argv, 'dual_arm_realistic_floor')
     kinematics = DualArmKinematics()
     rows = {}
     for path in paths:

@@ -25,27 +25,20 @@ import sys
 
 import numpy as np
 
-
-def _rms(values):
-    return float(np.sqrt(np.mean(values ** 2)))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'scripts'))
+from realistic_tables import rms, trace_paths  # noqa: E402,I100 - a script, not a package
 
 
 def decompose(trace, window):
     """{'true', 'ahead', 'delay'}: RMS values of joint 1 in rad over ``window`` (s, s)."""
     time, q, r = trace['time'], trace['position'][:, 0], trace['reference'][:, 0, 0]
     k = np.flatnonzero((time[:-1] >= window[0]) & (time[:-1] <= window[1]))
-    return {'true': _rms(q[k] - r[k]), 'ahead': _rms(q[k] - r[k + 1]),
-            'delay': _rms(r[k + 1] - r[k])}
+    return {'true': rms(q[k] - r[k]), 'ahead': rms(q[k] - r[k + 1]),
+            'delay': rms(r[k + 1] - r[k])}
 
 
 def main(argv):
-    paths = []
-    for name in argv:
-        path = Path(name)
-        paths += sorted(path.glob('cells/*/trace.npz')) if path.is_dir() else [path]
-    if not paths:
-        print('paper_sim_realistic_floor: no trace.npz given or found', file=sys.stderr)
-        return 2
+    paths = trace_paths(argv, 'paper_sim_realistic_floor')
     rows = {}
     for path in paths:
         window = json.loads((path.parent / 'metrics.json').read_text())['window']
