@@ -234,7 +234,8 @@ echo "run_experiment: results in $out"
 # --live: the Foxglove bridge (docs/live_view.md) on this host, without the scenario's
 # parameters; port RUN_EXPERIMENT_LIVE_PORT (default 8765). It joins the process of the
 # recorder (or of the container) where there is one on this host, as foxglove_bridge is
-# composed in ROS 2: its readers then cost the publishers no extra delivery.
+# composed in ROS 2: its readers then cost the publishers no extra delivery, and beside the
+# recorder it needs none for the recorded topics (it takes them from the recorder's callbacks).
 live_port=${RUN_EXPERIMENT_LIVE_PORT:-8765}
 live_with=''
 if [ "$live" = 1 ]; then
