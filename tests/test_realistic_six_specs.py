@@ -27,13 +27,14 @@ RC_KEYS = ('period', 'learning_gain', 'phase_lead', 'filter_half_width', 'learni
            'learning_ramp')
 
 
-def _resolved(name, spec):
-    """Node -> validated parameters of scenario ``name`` with the spec's ``set``."""
+def _resolved(name, spec, seed=None):
+    """Node -> validated parameters of scenario ``name`` with the spec's ``set`` (and the
+    realism ``seed``, else the scenario's)."""
     path = find_scenario(name)
     sections = read_parameter_file(path)
     for section, values in nested_overrides(spec.get('set', {}), '').items():
         sections.setdefault(section, {}).update(values)
-    return Scenario(path, sections).nodes
+    return Scenario(path, sections, seed=seed).nodes
 
 
 def _same(a, b):
@@ -100,14 +101,10 @@ def test_the_delay0_spec_changes_only_the_sensor_delay():
     assert spec['scenario'] == six['scenario'] and spec['seeds'] == six['seeds']
     assert spec['controllers'] == ['absmc', 'pid_rc']
     assert spec['set'] == {'realism.arm_sim.sensor.delay': 0}
-    path = find_scenario(spec['scenario'])
-    delayed = Scenario(path, read_parameter_file(path), seed=3)
-    sections = read_parameter_file(path)
-    for section, values in nested_overrides(spec['set'], '').items():
-        sections.setdefault(section, {}).update(values)
-    undelayed = Scenario(path, sections, seed=3)
-    assert delayed.nodes[graph.NODE_ARM_SIM]['sensor.delay'] == 1
-    assert undelayed.nodes[graph.NODE_ARM_SIM]['sensor.delay'] == 0
-    for node, values in delayed.nodes.items():
-        changed = [k for k in values if not _same(values[k], undelayed.nodes[node][k])]
+    delayed = _resolved(spec['scenario'], {}, seed=3)
+    undelayed = _resolved(spec['scenario'], spec, seed=3)
+    assert delayed[graph.NODE_ARM_SIM]['sensor.delay'] == 1
+    assert undelayed[graph.NODE_ARM_SIM]['sensor.delay'] == 0
+    for node, values in delayed.items():
+        changed = [k for k in values if not _same(values[k], undelayed[node][k])]
         assert changed == (['sensor.delay'] if node == graph.NODE_ARM_SIM else []), node
