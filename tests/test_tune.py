@@ -292,3 +292,27 @@ def test_the_dual_arm_twin_holds_the_issue14_realistic_tuning_result(controller)
     # issue 14's three nonlinear laws by the realistic dual arm's procedure (their own spec,
     # docs/tuning/dual_arm_realistic_issue14.yaml), frozen into exp1_circle_realistic too
     _twin_holds_the_tuning_result('dual_arm_realistic_issue14', controller)
+
+
+def test_the_budget_options_replace_the_specs_and_are_recorded(tmp_path):
+    spec = tmp_path / 'spec.yaml'
+    spec.write_text(TINY_SPEC)
+    out = tmp_path / 'two'
+    assert tune.main([str(spec), '--out', str(out), '--trials', '2',
+                      '--startup-trials', '1']) == 0
+    result = json.loads((out / 'absmc.json').read_text())
+    assert len(result['trials']) == 2 and result['budget']['trials'] == 2
+    assert (result['spec']['trials'], result['spec']['startup_trials']) == (2, 1)
+    # the same sampler and start: the first trial is the tiny study's
+    assert result['trials'][0]['values'] == _tiny(tmp_path, 'three')['trials'][0]['values']
+
+
+@pytest.mark.parametrize('option, value', [('--trials', '0'), ('--startup-trials', '-1')])
+def test_a_bad_budget_option_is_one_line(tmp_path, capsys, option, value):
+    spec = tmp_path / 'spec.yaml'
+    spec.write_text(TINY_SPEC)
+    with pytest.raises(SystemExit) as raised:
+        tune.main([str(spec), '--out', str(tmp_path / 'x'), option, value])
+    assert raised.value.code == 2
+    assert f'{option} {value}: expected' in capsys.readouterr().err
+    assert not (tmp_path / 'x').exists()

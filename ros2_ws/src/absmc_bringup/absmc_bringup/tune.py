@@ -3,6 +3,10 @@
 Usage::
 
     ros2 run absmc_bringup tune SPEC.yaml --out DIR [--controllers absmc pid_rc ...]
+        [--trials N] [--startup-trials N]
+
+``--trials`` and ``--startup-trials`` replace the spec's budget (the result's ``spec`` and
+``budget`` record the one that ran), so that one spec serves several budgets.
 
 A spec is a YAML map (keys of ``set``, ``space`` and ``start`` are the scenario's own,
 ``<section>.<parameter>``, as in a sweep spec)::
@@ -384,9 +388,22 @@ def main(argv=None):
     parser.add_argument('--out', required=True, help='directory for <controller>.json')
     parser.add_argument('--controllers', nargs='+', metavar='NAME',
                         help="tune only these of the spec's controllers")
+    parser.add_argument('--trials', type=int, metavar='N',
+                        help="the budget, trials per controller (default: the spec's)")
+    parser.add_argument('--startup-trials', type=int, metavar='N',
+                        help="random trials before TPE (default: the spec's)")
     args = parser.parse_args(argv)
+    if args.trials is not None and args.trials < 1:
+        parser.error(f'--trials {args.trials}: expected 1 or more')
+    if args.startup_trials is not None and args.startup_trials < 0:
+        parser.error(f'--startup-trials {args.startup_trials}: expected 0 or more')
     try:
         spec = TuningSpec.read(args.spec)
+        budget = {key: value for key, value in (('trials', args.trials),
+                                                ('startup_trials', args.startup_trials))
+                  if value is not None}
+        if budget:
+            spec = TuningSpec(dict(spec.document, **budget), spec.path)
         names = args.controllers or list(spec.controllers)
         for name in names:
             if name not in spec.controllers:
