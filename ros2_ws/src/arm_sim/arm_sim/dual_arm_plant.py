@@ -128,7 +128,7 @@ from absmc_common.spatial import (compose, invert, link_frame, Pose, quaternion_
 from absmc_common.timing import ns_to_s
 from arm_sim.disturbances import DisturbanceSet
 from arm_sim.errors import ArmSimError
-from arm_sim.friction_solve import DEPENDENT_ROWS_RCOND, friction_torques
+from arm_sim.friction_solve import friction_torques
 from arm_sim.inertia_changes import (InertiaChange, parse_inertia_change,
                                      split_disturbance_specs)
 from arm_sim.payload import Box, BOX_LINK, BOX_SIZE, box_urdf, Weld
@@ -138,6 +138,14 @@ from dual_arm_description import robot_model
 
 MAX_JOINT_VELOCITY = 1e6        # rad/s: PyBullet's velocity clamp, raised so it never acts
 SOLVER_ITERATIONS = 50          # PyBullet's default; only joint limits use the solver
+# The weld's and the held joints' rows, solved together (_constrain_rows): singular values of
+# rows*(M + A)^-1*rows^T below this share of the largest count as dependence, whose reaction
+# the rigid model leaves undetermined (the squeeze between the hands): it gets the least
+# norm. Over the 13202 solves of exp3_box_realistic PID seed 9 the dependent rows are below
+# 1e-13 (J's round-off), the determined ones at 5.3e-8 and above (all but one above 2.3e-6);
+# one solve at 1.7e-10, kept by the friction solve's 1e-11 cut-off, turned that squeeze into
+# 4.3 kN between the wrists for one sample (13-20 N around it; docs/robot.md).
+WELD_ROWS_RCOND = 1e-9
 JOINT_NAMES = robot_model.JOINT_NAMES
 SIDES = robot_model.SIDES
 WELD_FREQUENCY = 200.0          # rad/s: Baumgarte stabilisation of the weld, critically damped
@@ -706,7 +714,7 @@ class DualArmPlant(Closing, Plant):
         target = np.concatenate((weld_target, target))
         response = mobility @ rows.T
         reaction = np.linalg.lstsq(rows @ response, target - rows @ acceleration,
-                                   rcond=DEPENDENT_ROWS_RCOND)[0]
+                                   rcond=WELD_ROWS_RCOND)[0]
         weld_count = jacobian.shape[0]
         weld = Weld(reaction[:weld_count], jacobian, right_point, box_point)
         return acceleration + response @ reaction, weld, reaction[weld_count:]

@@ -113,3 +113,43 @@ def test_friction_solve_by_hand(limit, expected, gradient):
     np.testing.assert_allclose(torque, expected, atol=1e-12)
     np.testing.assert_allclose(coupling @ torque + offset, gradient, atol=1e-12)
     assert np.all(np.abs(torque) <= limits) and resolved
+
+
+def _squeeze_rows(tilt):
+    """Six weld rows, the first locked joints 0 and 1's sum plus ``tilt`` of free joint 2,
+    with joints 0 and 1 locked: the {row 0, joint 0, joint 1} block of rows*rows^T (unit
+    mobility) has eigenvalues near 3, 1 and tilt²/3 (its determinant is tilt²), so its
+    singular-value ratio is tilt²/9. The weld asks 1 of row 0, the locked rows 0: targets
+    that only joint 2 can reconcile, by 1/tilt."""
+    jacobian = np.zeros((6, N))
+    jacobian[0, [0, 1, 2]] = (1.0, 1.0, tilt)
+    jacobian[np.arange(1, 6), np.arange(3, 8)] = 1.0
+    weld_target = np.zeros(6)
+    weld_target[0] = 1.0
+    locked = np.zeros(N, dtype=bool)
+    locked[[0, 1]] = True
+    return (jacobian, weld_target, None, None), locked
+
+
+def test_a_nearly_dependent_squeeze_gets_the_least_reaction():
+    # tilt 4e-5: ratio 1.8e-10, as the solve that put 4.3 kN between the wrists of
+    # exp3_box_realistic PID seed 9 (1.7e-10); the 1e-11 cut-off solved it exactly, joint 2
+    # at 2.5e4 rad/s². Cut, it gets the dependent rows' least-norm least squares (tilt 0).
+    weld_rows, locked = _squeeze_rows(4e-5)
+    acceleration, weld, held = dap.DualArmPlant._constrain_rows(
+        np.zeros(N), weld_rows, locked, np.zeros(2), np.eye(N))
+    rows = np.vstack((_squeeze_rows(0.0)[0][0], np.eye(N)[locked]))
+    target = np.concatenate((weld_rows[1], np.zeros(2)))
+    expected = np.linalg.pinv(rows @ rows.T) @ target
+    np.testing.assert_allclose(np.concatenate((weld.wrench, held)), expected, atol=1e-3)
+    assert np.abs(acceleration).max() < 1.0
+
+
+def test_a_determined_squeeze_is_solved_exactly():
+    # tilt 7e-4: ratio 5.4e-8, as the least determined solve of that run kept (5.3e-8)
+    weld_rows, locked = _squeeze_rows(7e-4)
+    acceleration, _, _ = dap.DualArmPlant._constrain_rows(
+        np.zeros(N), weld_rows, locked, np.zeros(2), np.eye(N))
+    np.testing.assert_allclose(weld_rows[0] @ acceleration, weld_rows[1], atol=1e-9)
+    np.testing.assert_allclose(acceleration[locked], 0.0, atol=1e-9)
+    assert acceleration[2] == pytest.approx(1.0 / 7e-4)
