@@ -9,12 +9,12 @@
 # (the baseline of "the right arm unaffected"), recovery to the issue's 0.5 mm, as
 # eval_exp2_disturbance_realistic.yaml. About 40 s of CPU a run (2026-12-17).
 # docs/experiments.md, "exp2_disturbance_realistic: the six on the frozen realistic gains".
-# Seeds 0-4 were run (the time box); seeds: 10 resumes the same directory to seeds 0-9.
+# Seeds 0-4 were run first (the time box), then resumed in the same directory to 0-9.
 #   ros2 run absmc_bringup sweep docs/tuning/eval_exp2_disturbance_realistic_six.yaml \
 #       --out results/realistic/exp2_disturbance_six --workers 1
 scenario: exp2_disturbance_realistic
 controllers: [absmc, absmc_no_ndo, smc_sign, pid_rc, super_twisting, adrc]
-seeds: 5
+seeds: 10
 set:
   experiment.recovery_tolerance: 0.0005
   absmc_controller.absmc_no_ndo.k1: 531.8531422424202

@@ -7,13 +7,13 @@
 # gains are in the set below (copied from exp1_circle_realistic.yaml's sections and the exp1
 # six spec's adrc set; each controller's cells read only its own keys). About 57 s of CPU a
 # run (2026-12-17). docs/experiments.md, "exp3_box_realistic: the six on the frozen
-# realistic gains". Seeds 0-4 were run (the time box); seeds: 10 resumes the same directory
-# to seeds 0-9.
+# realistic gains". Seeds 0-4 were run first (the time box); seeds 0-9 after the weld fix
+# (commit ebdef3e).
 #   ros2 run absmc_bringup sweep docs/tuning/eval_exp3_box_realistic_six.yaml \
 #       --out results/realistic/exp3_box_six --workers 1
 scenario: exp3_box_realistic
 controllers: [absmc, absmc_no_ndo, smc_sign, pid_rc, super_twisting, adrc]
-seeds: 5
+seeds: 10
 set:
   absmc_controller.absmc_no_ndo.k1: 531.8531422424202
   absmc_controller.absmc_no_ndo.k2: 385.2231328191667
