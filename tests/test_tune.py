@@ -316,3 +316,28 @@ def test_a_bad_budget_option_is_one_line(tmp_path, capsys, option, value):
     assert raised.value.code == 2
     assert f'{option} {value}: expected' in capsys.readouterr().err
     assert not (tmp_path / 'x').exists()
+
+
+@pytest.mark.slow  # builds the dual arm: the full tier only
+@pytest.mark.parametrize('spec_name, controller', [
+    ('dual_arm_realistic', 'absmc'), ('dual_arm_realistic', 'pid_rc'),
+    ('dual_arm_realistic', 'adrc'), ('dual_arm_realistic_issue14', 'absmc_no_ndo'),
+    ('dual_arm_realistic_issue14', 'smc_sign'), ('dual_arm_realistic_issue14', 'super_twisting')])
+def test_the_20_trial_eval_spec_holds_the_20_trial_tuning_results(spec_name, controller):
+    # the fixed plant's tuning rerun with --trials 20 --startup-trials 8, the same for the
+    # six (docs/tuning/<spec>_20/), evaluated by eval_exp1_circle_realistic_six_20.yaml
+    root = ROOT / 'docs' / 'tuning'
+    spec = tune.TuningSpec.read(root / f'{spec_name}.yaml')
+    result = json.loads((root / f'{spec_name}_20' / f'{controller}.json').read_text())
+    assert result['spec'] == dict(spec.document, trials=20, startup_trials=8)
+    assert len(result['trials']) == 20
+    best = min(result['trials'], key=lambda t: (t['cost'], t['number']))
+    assert result['best']['number'] == best['number']
+    assert result['best']['frozen'] == spec.frozen(controller, best['values'])
+    evaluation = read_spec(root / 'eval_exp1_circle_realistic_six_20.yaml')
+    assert evaluation['scenario'] == 'exp1_circle_realistic' and evaluation['seeds'] == 10
+    # the spec's set, else the twin (a best trial 0 is the frozen set the twin holds)
+    twin = read_parameter_file(find_scenario('exp1_circle_realistic'))
+    for key, value in result['best']['frozen'].items():
+        section, name = key.split('.', 1)
+        assert evaluation['set'].get(key, twin[section].get(name)) == value, key
