@@ -341,3 +341,16 @@ def test_the_20_trial_eval_spec_holds_the_20_trial_tuning_results(spec_name, con
     for key, value in result['best']['frozen'].items():
         section, name = key.split('.', 1)
         assert evaluation['set'].get(key, twin[section].get(name)) == value, key
+
+
+def test_the_20_trial_exp3_spec_runs_the_exp1_specs_gains():
+    # exp3_box_realistic's PID has its repetitive part off (period 0), which the set leaves
+    root = ROOT / 'docs' / 'tuning'
+    exp1 = read_spec(root / 'eval_exp1_circle_realistic_six_20.yaml')
+    exp3 = read_spec(root / 'eval_exp3_box_realistic_six_20.yaml')
+    assert exp3['scenario'] == 'exp3_box_realistic'
+    assert {k: v for k, v in exp3.items() if k != 'scenario'} == \
+        {k: v for k, v in exp1.items() if k != 'scenario'}
+    assert not any(key.endswith('pid_rc.period') for key in exp3['set'])
+    twin = read_parameter_file(find_scenario('exp3_box_realistic'))
+    assert twin['absmc_controller']['pid_rc.period'] == 0.0
