@@ -141,10 +141,11 @@ SOLVER_ITERATIONS = 50          # PyBullet's default; only joint limits use the 
 # The weld's and the held joints' rows, solved together (_constrain_rows): singular values of
 # rows*(M + A)^-1*rows^T below this share of the largest count as dependence, whose reaction
 # the rigid model leaves undetermined (the squeeze between the hands): it gets the least
-# norm. Over the 13202 solves of exp3_box_realistic PID seed 9 the dependent rows are below
-# 1e-13 (J's round-off), the determined ones at 5.3e-8 and above (all but one above 2.3e-6);
-# one solve at 1.7e-10, kept by the friction solve's 1e-11 cut-off, turned that squeeze into
-# 4.3 kN between the wrists for one sample (13-20 N around it; docs/robot.md).
+# norm. Over the 1.32 million solves of 60 exp3_box_realistic runs the dependent rows are
+# below 1e-13 (J's round-off), the determined ones at 6.3e-9 and above, but for two, at 1.7e-10
+# and 8.6e-11; kept by the friction solve's 1e-11 cut-off, the first turned that squeeze into
+# 4.3 kN between the wrists for one sample (13-20 N around it; docs/robot.md,
+# scripts/weld_rows_conditioning.py).
 WELD_ROWS_RCOND = 1e-9
 JOINT_NAMES = robot_model.JOINT_NAMES
 SIDES = robot_model.SIDES
