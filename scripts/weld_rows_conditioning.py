@@ -15,7 +15,8 @@ cell with a log, the solves per band of the ratio, against the plant's cut-off
         --out results/realistic/exp3_box
     python scripts/weld_rows_conditioning.py --summary results/realistic/exp3_box
 
-Exit code: the sweep's (0 every cell ok), 2 for bad input.
+Exit code: the sweep's (0 every cell ok), 2 for bad arguments, 1 (with a one-line message)
+for a directory without logs.
 """
 
 import argparse
